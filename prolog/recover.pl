@@ -332,7 +332,8 @@ reserved_id(none).
 %  Client text (a JSON string) as an atom; JSON literals are not text.
 txt(X, A) :- string(X), atom_string(A, X).
 
-action_out(A, _{name:N, args:Args, text:T}) :- A =.. [N|Args], action_text_s(A, T).
+% An action as {name, args}: its display text is rendered once, by Python (actions.py).
+action_out(A, _{name:N, args:Args}) :- A =.. [N|Args].
 action_text_s(A, T) :- A =.. [N|Args], atomic_list_concat(Args, ', ', AS), format(string(T), "~w(~w)", [N, AS]).
 
 %! jsonify(+Term, -Json) is det.

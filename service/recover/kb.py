@@ -2,8 +2,17 @@
 
 A caller never writes Prolog: it creates a session, adds observations and action
 events, and gets verdicts (failure class, categories, explanation, evidence) and
-recovery plans back as plain dicts. Every method is one bridge call, so one robot
-step costs one Prolog round trip however many facts it carries.
+recovery plans back as **typed results** (:class:`Verdict`, :class:`FailureResult`,
+:class:`RecoveryPlan`, :class:`PlanCheck`), parsed once here from the bridge's JSON
+dicts. Every method is one bridge call, so one robot step costs one Prolog round trip
+however many facts it carries.
+
+Plans come back as :class:`recover.actions.Action` values (name and ids). Their display
+text is rendered in one place, :func:`recover.actions.format_action`, when a response is
+built; Prolog answers ``{name, args}`` only.
+
+Errors are the bridge's typed exceptions (:class:`recover.bridge.PrologError` and its
+subclasses), passed through unchanged; the API maps them by type (``api/errors.py``).
 
 The compiled ontology is regenerated from ``ontology_ttl/`` when it is stale
 (``KnowledgeBase.start``), so the Turtle stays the only source of truth.
@@ -11,25 +20,151 @@ The compiled ontology is regenerated from ``ontology_ttl/`` when it is stale
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from .actions import Action as ParsedAction
+from .actions import parse_action
 from .bridge import PROLOG_DIR, PrologBridge
 
-__all__ = ["KnowledgeBase", "ONTOLOGY_DIR", "COMPILED_ONTOLOGY", "Action"]
+__all__ = [
+    "KnowledgeBase",
+    "ONTOLOGY_DIR",
+    "COMPILED_ONTOLOGY",
+    "Action",
+    "FailureResult",
+    "RecoveryPlan",
+    "Verdict",
+    "PlanCheck",
+]
 
 log = logging.getLogger(__name__)
 
 ONTOLOGY_DIR = PROLOG_DIR.parent / "ontology_ttl"
 COMPILED_ONTOLOGY = PROLOG_DIR / "generated" / "ontothor.pl"
 
-#: An action as the knowledge base takes it: ``{"name": "put_in", "args": ["mug_1", "sink_1"]}``.
-Action = Mapping[str, Any]
+#: An action as the knowledge base takes it: ``{"name": "put_in", "args": ["mug_1", "sink_1"]}``
+#: (or a parsed :class:`recover.actions.Action`).
+Action = Mapping[str, Any] | ParsedAction
+
+#: No length limit when reading the KB's own answers back (the ids were checked on input).
+_ANY_LEN = 10**6
 
 
 def _actions(plan: Iterable[Action]) -> list[dict[str, Any]]:
-    return [{"name": str(a["name"]), "args": [str(x) for x in a["args"]]} for a in plan]
+    out = []
+    for a in plan:
+        if isinstance(a, ParsedAction):
+            out.append(a.to_dict())
+        else:
+            out.append({"name": str(a["name"]), "args": [str(x) for x in a["args"]]})
+    return out
+
+
+def _plan(values: Any) -> tuple[ParsedAction, ...]:
+    return tuple(parse_action(a, max_id_len=_ANY_LEN) for a in values or ())
+
+
+# ------------------------------------------------------------------------ typed results
+@dataclass(frozen=True)
+class FailureResult:
+    """One inferred failure: its class, the category classes above it, the reason in words,
+    the facts that proved it, and the step (0: the step being judged)."""
+
+    cls: str
+    categories: tuple[str, ...]
+    explanation: str
+    evidence: list[Any]
+    step: int | None = None
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> FailureResult:
+        evidence = d.get("evidence")
+        step = d.get("step")
+        return cls(
+            cls=str(d.get("class", "Failure")),
+            categories=tuple(str(c) for c in d.get("categories") or ()),
+            explanation=str(d.get("explanation") or d.get("class") or "failure"),
+            evidence=list(evidence) if isinstance(evidence, list) else [],
+            step=step if isinstance(step, int) and not isinstance(step, bool) else None,
+        )
+
+
+@dataclass(frozen=True)
+class RecoveryPlan:
+    """The knowledge base's symbolic recovery: the strategies used, their instruction, the
+    new remaining plan, whether it was validated, and why (not)."""
+
+    strategy: str | None
+    instruction: str | None
+    plan: tuple[ParsedAction, ...]
+    validated: bool
+    reason: str | None = None
+    strategies: tuple[str, ...] = ()
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> RecoveryPlan:
+        return cls(
+            strategy=str(d["strategy"]) if d.get("strategy") is not None else None,
+            instruction=str(d["instruction"]) if d.get("instruction") is not None else None,
+            plan=_plan(d.get("plan")),
+            validated=d.get("validated") is True,
+            reason=str(d["reason"]) if d.get("reason") else None,
+            strategies=tuple(str(s) for s in d.get("strategies") or ()),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The mapping form the recovery orchestrator reads (``RecoveryContext.symbolic``)."""
+        return {"strategy": self.strategy, "instruction": self.instruction,
+                "plan": [a.to_dict() for a in self.plan], "validated": self.validated,
+                "reason": self.reason, "strategies": list(self.strategies),
+                "substitutions": {}}
+
+
+def _recovery(value: Any) -> RecoveryPlan | None:
+    return RecoveryPlan.from_json(value) if isinstance(value, Mapping) else None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The answer to a step or an observation: the logged event's id, the failures, the
+    symbolic recovery (None without failures or with recovery switched off) and the product
+    bindings made (``{plan_name: perceived_id}``)."""
+
+    event: str | None
+    failures: tuple[FailureResult, ...]
+    recovery: RecoveryPlan | None
+    bindings: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> Verdict:
+        return cls(
+            event=str(d["event"]) if d.get("event") is not None else None,
+            failures=tuple(FailureResult.from_json(f) for f in d.get("failures") or ()),
+            recovery=_recovery(d.get("recovery")),
+            bindings={str(k): str(v) for k, v in dict(d.get("bindings") or {}).items()},
+        )
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """A plan projected from the newest observation: the predicted failures, the recovery,
+    and ``repaired_plan`` — the recovery's plan when it validated, else None (the plan is
+    fine, or it cannot be repaired)."""
+
+    failures: tuple[FailureResult, ...]
+    recovery: RecoveryPlan | None
+
+    @property
+    def repaired_plan(self) -> tuple[ParsedAction, ...] | None:
+        rec = self.recovery
+        return rec.plan if rec is not None and rec.validated else None
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> PlanCheck:
+        return cls(failures=tuple(FailureResult.from_json(f) for f in d.get("failures") or ()),
+                   recovery=_recovery(d.get("recovery")))
 
 
 @dataclass
@@ -108,19 +243,12 @@ class KnowledgeBase:
 
     def plan_check(
         self, sid: str, plan: Sequence[Action], observation: Mapping[str, Any] | None = None
-    ) -> dict[str, Any]:
-        """Project ``plan`` from the newest observation: predicted failures and a repair.
-
-        Returns ``{"failures", "recovery", "repaired_plan"}``; ``repaired_plan`` is the
-        validated recovery plan, or None when the plan is fine or cannot be repaired.
-        """
+    ) -> PlanCheck:
+        """Project ``plan`` from the newest observation: predicted failures and a repair."""
         fields: dict[str, Any] = {"session": sid, "plan": _actions(plan)}
         if observation is not None:
             fields["observation"] = dict(observation)
-        out = self.bridge.call("plan_check", **fields)
-        rec = out.get("recovery")
-        out["repaired_plan"] = rec["plan"] if rec and rec.get("validated") else None
-        return out
+        return PlanCheck.from_json(self.bridge.call("plan_check", **fields))
 
     def step(
         self,
@@ -132,11 +260,11 @@ class KnowledgeBase:
         action_success: bool | None = None,
         sound: str | None = None,
         recover: bool = True,
-    ) -> dict[str, Any]:
+    ) -> Verdict:
         """Record an action event and its observation; detect failures; recover.
 
-        ``plan`` is the remaining plan *after* this action. The verdict is
-        ``{"event", "failures", "recovery"}`` (INTERNALS.md §5).
+        ``plan`` is the remaining plan *after* this action (INTERNALS.md §5). With
+        ``recover=False`` (a replay) no recovery is computed.
         """
         fields: dict[str, Any] = {
             "session": sid,
@@ -149,19 +277,22 @@ class KnowledgeBase:
             fields["action_success"] = bool(action_success)
         if sound:
             fields["sound"] = str(sound)
-        return self.bridge.call("step", **fields)
+        return Verdict.from_json(self.bridge.call("step", **fields))
 
     def observe(
         self, sid: str, observation: Mapping[str, Any], plan: Sequence[Action], *, recover: bool = True
-    ) -> dict[str, Any]:
-        """An observation without an action (monitoring): same verdict shape as a step."""
-        return self.bridge.call(
+    ) -> Verdict:
+        """An observation without an action (monitoring): same verdict as a step."""
+        return Verdict.from_json(self.bridge.call(
             "observe", session=sid, observation=dict(observation), plan=_actions(plan), recover=recover
-        )
+        ))
 
     def validate_plan(self, sid: str, plan: Sequence[Action]) -> dict[str, Any]:
         """Check a plan against the action model and the success condition from the
-        newest observation: ``{"valid", "failed_step", "reason", "failure"}``."""
+        newest observation: ``{"valid", "failed_step", "reason", "failure"}``.
+
+        Kept a plain dict on purpose: it goes as it is into the LLM's feedback and into the
+        recorded LLM rounds (``recovery.rounds[].validation``)."""
         return self.bridge.call("validate", session=sid, plan=_actions(plan))
 
     def admissible_actions(self, sid: str) -> list[str]:

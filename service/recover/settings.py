@@ -20,14 +20,12 @@ from typing import Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-RecoveryMode = Literal["symbolic", "llm", "llm_unvalidated", "llm_baseline"]
-"""How a failure is recovered (INTERNALS.md §7).
+from recover.sessions.modes import MODES as RECOVERY_MODES
+from recover.sessions.modes import ModeName as RecoveryMode
 
-``symbolic`` needs no LLM (the default); ``llm`` grounds and validates an LLM plan and falls
-back to the symbolic one; ``llm_unvalidated`` is the paper's Ont-RePl (no validation);
-``llm_baseline`` is the paper's LLM-only baseline (an LLM also judges every step)."""
-
-RECOVERY_MODES: tuple[str, ...] = ("symbolic", "llm", "llm_unvalidated", "llm_baseline")
+__all__ = ["Settings", "get_settings", "RecoveryMode", "RECOVERY_MODES"]
+# How a failure is recovered is ``recover.sessions.modes.Mode`` (INTERNALS.md §7): the one
+# list of modes; ``RecoveryMode``/``RECOVERY_MODES`` are its names, kept for importers.
 
 
 class Settings(BaseSettings):

@@ -107,7 +107,7 @@ test(a_step_answers_the_verdict_shape) :-
     Rec.strategy == "PickUpDroppedObject",
     Rec.strategies == ["PickUpDroppedObject"],
     Rec.plan = [P1|_],
-    same(P1, _{name:"navigate_to_obj", args:["x1"], text:"navigate_to_obj(x1)"}).
+    same(P1, _{name:"navigate_to_obj", args:["x1"]}).
 
 test(a_clean_step_has_no_failures_and_no_recovery) :-
     mug_scene("x1", "Mug", "ct", O1), new_session(S, O1),

@@ -28,7 +28,7 @@ from recover.api.middleware import BodySizeLimit, BodyTimeout
 from recover.api import ui, vocabulary
 from recover.api.openapi_ux import tidy_openapi
 from recover.api.routers import health, ontology, sessions, steps
-from recover.api.service import SessionService
+from recover.sessions.service import SessionService
 from recover.api.version import VERSION
 from recover.settings import Settings, get_settings
 from recover.store import DatabaseUnusable, SQLiteStore, Store

@@ -18,7 +18,7 @@ from fastapi import Depends, Path, Query, Request, Security
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
 
 from recover.api.errors import ServiceUnavailable, Unauthorized
-from recover.api.service import SessionService
+from recover.sessions.service import SessionService
 from recover.settings import Settings
 
 

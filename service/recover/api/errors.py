@@ -26,6 +26,13 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from recover.bridge import (
+    PrologBadRequest,
+    PrologBusy,
+    PrologLimitExceeded,
+    PrologNotFound,
+    PrologUnavailable,
+)
 from recover.store import StoreWriteError
 
 log = logging.getLogger("recover.api")
@@ -147,6 +154,54 @@ class KnowledgeBaseError(RecoverAPIError):
 
     status_code = 500
     code = "knowledge_base_error"
+
+
+def _busy(what: str, exc: BaseException) -> RecoverAPIError:
+    return Busy(f"the knowledge base is busy ({what}); retry shortly",
+                retry_after_s=float(getattr(exc, "retry_after_s", 1.0)))
+
+
+def _timeout(what: str, exc: BaseException) -> RecoverAPIError:
+    return ServiceUnavailable(f"the knowledge base hit its time limit during {what}",
+                              code="kb_timeout", details={"reason": str(exc)[:300]})
+
+
+def _unavailable(what: str, exc: BaseException) -> RecoverAPIError:
+    return ServiceUnavailable(f"the knowledge base is unavailable ({what})",
+                              code="kb_unavailable")
+
+
+def _not_found(what: str, exc: BaseException) -> RecoverAPIError:
+    return NotFound(f"{what}: {str(exc)[:300]}", details={"kb_error": type(exc).__name__})
+
+
+def _refused(what: str, exc: BaseException) -> RecoverAPIError:
+    return InvalidInput(f"{what}: {str(exc)[:300]}", details={"kb_error": type(exc).__name__})
+
+
+#: The knowledge base's errors (``recover.bridge``'s typed exceptions) → API errors, by
+#: type, first match wins. The builtin bases after each bridge type cover a KB that is not
+#: the Prolog one (a test double raising ``TimeoutError``, a ``ValueError`` from parsing).
+#: Anything else is a bug on our side: :class:`KnowledgeBaseError` (500, logged).
+KB_ERRORS: tuple[tuple[tuple[type[BaseException], ...],
+                       Callable[[str, BaseException], RecoverAPIError]], ...] = (
+    ((PrologBusy,), _busy),
+    ((PrologLimitExceeded, TimeoutError), _timeout),
+    ((PrologUnavailable,), _unavailable),
+    ((PrologNotFound, LookupError), _not_found),
+    ((PrologBadRequest, ValueError), _refused),
+)
+
+
+def kb_error(what: str, exc: BaseException) -> RecoverAPIError:
+    """The API error for ``exc`` raised by the knowledge base during ``what``
+    (:data:`KB_ERRORS`). Raise it ``from exc``: the cause keeps ``state_unchanged``."""
+    for types, make in KB_ERRORS:
+        if isinstance(exc, types):
+            return make(what, exc)
+    log.error("knowledge base failed during %s", what, exc_info=exc)
+    return KnowledgeBaseError(f"the knowledge base failed during {what}",
+                              details={"kb_error": type(exc).__name__})
 
 
 class SafeJSONResponse(JSONResponse):

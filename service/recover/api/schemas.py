@@ -23,7 +23,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictStr, computed_field, model_validator
 
-Mode = Literal["symbolic", "llm", "llm_unvalidated", "llm_baseline"]
+from recover.sessions.modes import ModeName as Mode  # the one list of modes
+
 Status = Literal["success", "failure"]
 Source = Literal["symbolic", "llm"]
 

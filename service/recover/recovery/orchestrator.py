@@ -44,6 +44,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Literal, NamedTuple, Protocol
 
 from recover.actions import ActionError, parse_action
+from recover.sessions.modes import MODES, Mode, ModeName
 
 from ..llm.client import (
     DEFAULT_BUDGET_USD,
@@ -83,8 +84,6 @@ __all__ = [
     "verify_step",
 ]
 
-Mode = Literal["symbolic", "llm", "llm_unvalidated", "llm_baseline"]
-MODES: tuple[str, ...] = ("symbolic", "llm", "llm_unvalidated", "llm_baseline")
 _EXCERPT_CHARS = 800
 #: Caps of an LLM reply (settings ``llm_max_reply_lines`` / ``llm_max_reply_bytes``): a
 #: recovery plan is tens of lines; 20,000 lines took 156 s to ground and 22 MB to store.
@@ -123,7 +122,7 @@ class RecoveryContext:
 
     kb: KnowledgeBaseLike
     session_id: str
-    mode: Mode
+    mode: Mode | ModeName
     failures: list[Mapping[str, Any]]
     symbolic: Mapping[str, Any] | None
     remaining_plan: list[Any]
@@ -396,9 +395,10 @@ def recover(ctx: RecoveryContext) -> RecoveryResult:
     """Produce the recovery plan for ``ctx.failures`` in ``ctx.mode`` (see the module doc)."""
     if ctx.mode not in MODES:
         raise ValueError(f"unknown recovery mode {ctx.mode!r}; one of {', '.join(MODES)}")
-    if ctx.mode == "symbolic":
+    mode = Mode(ctx.mode)
+    if mode is Mode.SYMBOLIC:
         return _symbolic_result(ctx)
-    if ctx.mode == "llm":
+    if mode is Mode.LLM:
         return _recover_validated(ctx)
     return _recover_unvalidated(ctx)
 
@@ -504,7 +504,7 @@ def _recover_validated(ctx: RecoveryContext) -> RecoveryResult:
 
 
 def _recover_unvalidated(ctx: RecoveryContext) -> RecoveryResult:
-    baseline = ctx.mode == "llm_baseline"
+    baseline = Mode(ctx.mode).llm_detects
     label = "llm_baseline (LLM-RePl)" if baseline else "llm_unvalidated (Ont-RePl)"
     strategy = None if baseline else _strategy_name(ctx)
 
