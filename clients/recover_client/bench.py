@@ -56,9 +56,9 @@ __all__ = [
     "write_plot",
 ]
 
-MODES: tuple[str, ...] = ("symbolic", "llm", "llm_unvalidated", "llm_baseline")
-#: Modes whose recoveries are, by definition, never validated symbolically (INTERNALS §7).
-UNVALIDATED_MODES: frozenset[str] = frozenset({"llm_unvalidated", "llm_baseline"})
+#: The recovery modes, and those whose recoveries are by definition never validated
+#: symbolically (INTERNALS §7): the one list, ``recover.sessions.modes``.
+from recover.sessions.modes import MODES, UNVALIDATED_MODES, Mode  # noqa: E402
 
 #: The paper's failure numbering (DESIGN.md §7), from the injection module (one definition).
 from recover_client.injection import FAILURE_ORDER as DEFAULT_FAILURE_ORDER  # noqa: E402
@@ -543,7 +543,7 @@ def render_table(
             "not reported",
         )
     )
-    if report["mode"] == "llm_baseline":
+    if report["mode"] == Mode.LLM_BASELINE:
         blo, bhi = PAPER["llm_baseline_cost_per_pair_usd"]
         lines.append(fmt.format("cost", cost, f"LLM-only baseline US$ {blo:.2f} to > {bhi:.0f} per pair"))
     else:

@@ -25,6 +25,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any, TextIO
 
+from recover.sessions.modes import Mode
+
 __all__ = ["main"]
 
 TICK, CROSS = "✓", "✗"
@@ -32,12 +34,8 @@ TICK, CROSS = "✓", "✗"
 #: Where ``show`` and ``list`` look for a server without ``--url`` (``recover serve``'s default).
 DEFAULT_URL = "http://127.0.0.1:8000"
 
-MODES = {
-    "symbolic": "the symbolic planner recovers (default; no LLM, no cost)",
-    "llm": "the LLM proposes the recovery, validated symbolically (needs RECOVER_LLM_MODEL)",
-    "llm_unvalidated": "the LLM's recovery is used without symbolic validation (an ablation)",
-    "llm_baseline": "an LLM detects and recovers, no Prolog (the paper's LLM-only baseline)",
-}
+#: The recovery modes with a line each, from the one list (``recover.sessions.modes``).
+MODES = {m.value: m.description for m in Mode}
 
 FAULT_HELP = {
     "drop": "during the STEP-th action, a navigation with something held, the object falls",
@@ -321,7 +319,7 @@ def _run(args: argparse.Namespace) -> int:
             overrides["db"] = ":memory:"  # a demo run leaves no file behind
         settings = Settings(**overrides)
         mode_shown = args.mode or settings.recovery_mode
-        if mode_shown in ("llm", "llm_unvalidated", "llm_baseline") and not settings.llm_configured:
+        if Mode(mode_shown).uses_llm and not settings.llm_configured:
             print(f"note: --mode {mode_shown} but no LLM is configured (set RECOVER_LLM_MODEL, "
                   "and RECOVER_LLM_API_BASE for a local server): every recovery falls back to "
                   "the symbolic planner", file=sys.stderr)

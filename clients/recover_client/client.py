@@ -140,6 +140,8 @@ def _raise_for(response: httpx.Response) -> None:
 
 
 # ---------------------------------------------------------------------------- types
+# The JSON of the server's response models (recover.api.schemas), key for key:
+# tests/api/test_client_types.py fails when one side gains or loses a field.
 class Action(TypedDict):
     name: str
     args: list[str]
@@ -153,8 +155,9 @@ ActionLike = str | Mapping[str, Any]
 Failure = TypedDict(
     "Failure",
     {"class": str, "categories": list[str], "explanation": str, "evidence": Any,
-     "step": int | None},
+     "step": int | None, "depth": int | None},
 )
+"""``depth``: 1 for a failure of the task plan, 2+ during a recovery (None in plan checks)."""
 
 
 class LLMUsage(TypedDict):
@@ -194,6 +197,7 @@ class Session(TypedDict, total=False):
     remaining_plan: list[Action]
     plan_check: PlanCheck
     created_at: float
+    created_at_iso: str
 
 
 class SessionDetail(Session, total=False):
@@ -203,6 +207,7 @@ class SessionDetail(Session, total=False):
     recoveries: list[Recovery]
     cost: dict[str, Any]
     updated_at: float
+    updated_at_iso: str
 
 
 class Verdict(TypedDict, total=False):

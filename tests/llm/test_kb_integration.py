@@ -46,7 +46,13 @@ def session(real_kb: Any) -> Iterator[tuple[Any, dict[str, Any]]]:
     """A coffee session whose mug is dirty: plan_check predicts it and recovers symbolically."""
     obs = kitchen_observation()
     real_kb.create_session("llm-it", success=COFFEE_SUCCESS, observation=obs)
-    check = real_kb.plan_check("llm-it", [parse_action(a).to_dict() for a in ORIGINAL_PLAN], obs)
+    pc = real_kb.plan_check("llm-it", [parse_action(a).to_dict() for a in ORIGINAL_PLAN], obs)
+    # the mappings the session pipeline hands the orchestrator (failures as FailureOut dicts,
+    # the symbolic recovery as RecoveryPlan.to_dict())
+    from recover.sessions import views
+
+    check = {"failures": [views.failure(f) for f in pc.failures],
+             "recovery": pc.recovery.to_dict() if pc.recovery is not None else None}
     try:
         yield real_kb, check
     finally:

@@ -30,6 +30,7 @@ from fastapi.responses import JSONResponse
 from recover.api import schemas
 from recover.api.metrics import CONTENT_TYPE, Metrics
 from recover.api.version import VERSION as version
+from recover.kb import KnowledgeBase
 
 router = APIRouter(tags=["health"])
 log = logging.getLogger("recover.api")
@@ -69,21 +70,12 @@ async def _bounded(state: Any, name: str, start: Any) -> bool:
         return False
 
 
-async def probe_kb(kb: Any, timeout_s: float) -> bool:
+async def probe_kb(kb: KnowledgeBase, timeout_s: float) -> bool:
     """Whether the knowledge base answers (or is busy within its limits), never waiting
     for the Prolog queue or the thread pool."""
-    bridge = getattr(kb, "bridge", None)
-    probe = getattr(bridge, "probe", None)
-    if not callable(probe):  # a KB without the bridge's probe: ask it, bounded
-        ping = getattr(kb, "healthy", None) or getattr(kb, "ping", None)
-        if not callable(ping):
-            return True
-        try:
-            return bool(await asyncio.wait_for(asyncio.to_thread(ping), timeout_s))
-        except Exception:
-            return False
+    bridge = kb.bridge
     try:
-        fut = probe(timeout_s)
+        fut = bridge.probe(timeout_s)  # the bridge's queue-jumping ping (module doc)
         if fut is None:
             return True
         text = await asyncio.wait_for(asyncio.wrap_future(fut), timeout_s)
