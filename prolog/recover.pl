@@ -6,7 +6,8 @@ and is read by the JSON parser into atoms and strings: it never becomes
 Prolog source text and is never called.  Each request runs under a time and
 an inference limit and inside a transaction, so a failed or interrupted
 request changes nothing.  Errors come back as `{"error": {...}}` with a type
-the bridge maps to Python exceptions (one table, `error_type/2`).
+the bridge maps to Python exceptions (`error_response/2` here, `_ERROR_TYPES` in
+bridge.py).
 */
 :- module(recover,
           [ api_call/2,            % +RequestText, -ResponseText
