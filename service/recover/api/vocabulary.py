@@ -214,7 +214,7 @@ def describe_relations(g: Graph, accepted: Sequence[str]) -> list[dict[str, Any]
 
 
 def _vocab(request: Request, service: Any) -> tuple[Graph, Mapping[str, Any]]:
-    vocab = service._kb("vocabulary", service.kb.vocabulary)
+    vocab = service.vocabulary()
     return _graph(ontology_files(request.app.state.settings)), vocab
 
 

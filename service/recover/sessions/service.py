@@ -351,3 +351,7 @@ class SessionService:
 
     def sounds(self) -> Any:
         return call_kb("sounds", self.kb.sounds)
+
+    def vocabulary(self) -> Any:
+        """The KB's accepted vocabulary (actions, relations, states, classes, sounds)."""
+        return call_kb("vocabulary", self.kb.vocabulary)
