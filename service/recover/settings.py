@@ -2,8 +2,9 @@
 
 Every knob of the server lives here so that a deployment is configured by environment
 variables alone (``RECOVER_DB``, ``RECOVER_API_KEY``, ``RECOVER_RECOVERY_MODE``, ...; see
-DESIGN.md §6). Routes read the settings through :func:`get_settings`, which is cached and
-which tests override (or bypass by passing a ``Settings`` to ``create_app``).
+DESIGN.md §6). :func:`get_settings` reads them once from the environment when ``create_app``
+is given none (``recover serve``); the app keeps them on ``app.state.settings``, where the
+routes read them (``api/deps.py``), so tests pass their own ``Settings`` to ``create_app``.
 
 Validators fail fast: a server started with a nonsensical limit or an unknown recovery mode
 refuses to start instead of misbehaving on the first request.
@@ -20,12 +21,11 @@ from typing import Literal
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from recover.sessions.modes import MODES as RECOVERY_MODES
 from recover.sessions.modes import ModeName as RecoveryMode
 
-__all__ = ["Settings", "get_settings", "RecoveryMode", "RECOVERY_MODES"]
+__all__ = ["Settings", "get_settings", "RecoveryMode"]
 # How a failure is recovered is ``recover.sessions.modes.Mode`` (INTERNALS.md §7): the one
-# list of modes; ``RecoveryMode``/``RECOVERY_MODES`` are its names, kept for importers.
+# list of modes. ``RecoveryMode`` is its Literal, for the ``recovery_mode`` field.
 
 
 class Settings(BaseSettings):
@@ -215,7 +215,7 @@ class Settings(BaseSettings):
 def get_settings() -> Settings:
     """The process-wide settings, read once from the environment.
 
-    Cached so that a request never re-parses the environment; tests either override this
-    dependency or hand their own :class:`Settings` to ``create_app``.
+    Cached so that the environment is parsed once per process; tests hand their own
+    :class:`Settings` to ``create_app`` instead.
     """
     return Settings()
