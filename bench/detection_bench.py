@@ -365,7 +365,7 @@ class PrologEngine:
             self.sid, action=s.action, observation=s.observation, plan=remaining,
             action_success=s.action_success, sound=s.sound, recover=False,
         )
-        return [f["class"] for f in v["failures"]]
+        return [f.cls for f in v.failures]
 
     def five(self, classes: Iterable[str]) -> set[str]:
         """The five benchmark classes among ``classes``, more specific ones mapped up."""

@@ -72,8 +72,8 @@ def main() -> None:
         t = time.perf_counter()
         verdict = kb.step(sid, action=action, observation=obs, plan=remaining, action_success=True)
         dt = time.perf_counter() - t
-        if verdict["failures"]:
-            raise SystemExit(f"unexpected failure in the benchmark episode: {verdict['failures'][0]['explanation']}")
+        if verdict.failures:
+            raise SystemExit(f"unexpected failure in the benchmark episode: {verdict.failures[0].explanation}")
         i += 1
         return dt
 

@@ -62,7 +62,7 @@ def main() -> None:
                 timings["plan_check"].append(dt)
                 slow.append((dt, "plan_check", episode[0]))
             elif kw.get("recover", True):
-                kind = "step_failure" if out.get("failures") else "step_ok"
+                kind = "step_failure" if out.failures else "step_ok"
                 timings[kind].append(dt)
                 slow.append((dt, kind, episode[0]))
             return out
