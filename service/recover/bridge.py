@@ -83,6 +83,11 @@ class PrologError(RuntimeError):
     code = "prolog_error"
     state_unchanged = False
 
+    def __init__(self, message: str, *, state_unchanged: bool | None = None) -> None:
+        super().__init__(message)
+        if state_unchanged is not None:
+            self.state_unchanged = state_unchanged
+
 
 class PrologBadRequest(PrologError, ValueError):
     """Prolog rejected the request's data (unknown action, wrong arity, bad JSON)."""
@@ -125,7 +130,7 @@ class PrologBusy(PrologError):
     state_unchanged = True
 
     def __init__(self, message: str, *, retry_after_s: float = 1.0) -> None:
-        super().__init__(message)
+        super().__init__(message, state_unchanged=True)
         self.retry_after_s = retry_after_s
 
 
@@ -376,9 +381,9 @@ class _Worker:
     def _refuse_late(self, job: _Job) -> None:
         self.cancelled += 1
         if job.future.set_running_or_notify_cancel():
-            late = PrologLimitExceeded("time limit exceeded while waiting for the knowledge base")
-            late.state_unchanged = True
-            job.future.set_exception(late)
+            job.future.set_exception(PrologLimitExceeded(
+                "time limit exceeded while waiting for the knowledge base",
+                state_unchanged=True))  # it never ran
 
     def _next(self) -> _Job | None:
         """The stop sentinel, else an urgent job, else the job of lowest rank (its
@@ -538,9 +543,8 @@ class PrologBridge:
         if isinstance(answer, dict) and isinstance(answer.get("error"), dict):
             err = answer["error"]
             exc_type = _ERROR_TYPES.get(str(err.get("type")), PrologInternalError)
-            exc = exc_type(str(err.get("message", "Prolog error")))
-            exc.state_unchanged = True  # Prolog rolled its transaction back
-            raise exc
+            # Prolog rolled its transaction back: the session's state is as before
+            raise exc_type(str(err.get("message", "Prolog error")), state_unchanged=True)
         return answer
 
     def call(self, op: str, **fields: Any) -> Any:
