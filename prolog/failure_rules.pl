@@ -41,8 +41,10 @@ with the session's history.  Each failure is
 :- use_module(words, [unmet_text/2, goal_text/2, action_text/2, missing_text/2]).
 
 %! session_ctx(+S, -Ctx) is det.
-%  ctx(Humans, Goals) with the goals a human preference makes unservable left
-%  out (a vegan's sandwich is judged without the egg).
+%  ctx(Humans, Goals): the session's humans and all its success goals, product
+%  names bound to the perceived ids (world:session_goals/2). The goals a human
+%  preference makes unservable (a vegan's sandwich without the egg) are left out
+%  where a plan is judged, by action_model:servable_goals/4, not here.
 session_ctx(S, ctx(Humans, Goals)) :-
     session_humans(S, Humans),
     session_goals(S, Goals).
