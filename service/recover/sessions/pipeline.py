@@ -298,24 +298,20 @@ class StepPipeline:
             if fallback_reason:
                 reason = f"{fallback_reason}; no symbolic recovery either"
             return Recovery.none(reason), remaining, None
-        if chosen is symbolic:
-            plan = symbolic.plan
-            validated = symbolic.validated
-        else:
-            plan = Recovery.from_orchestrator(chosen, adopted=False).plan
-            validated = bool(chosen.validated)
+        made = (Recovery.from_kb(chosen, adopted=False) if chosen is symbolic
+                else Recovery.from_orchestrator(chosen, adopted=False))
+        plan, validated = made.plan, made.validated
         # A validated recovery may be empty: nothing is left to do (the vegan's egg is left
         # out and what remains of the task already holds). It is adopted and ends the task.
         adoptable = validated or (bool(plan) and not mode.validates)
-        made = (Recovery.from_kb(symbolic, adopted=adoptable) if chosen is symbolic
-                else Recovery.from_orchestrator(chosen, adopted=adoptable))
         reasons = [r for r in (made.reason, fallback_reason, note) if r]
         if not plan and validated and not reasons:
             reasons.append("nothing is left to do: the success condition holds without the "
                            "remaining steps")
         if not plan and not reasons:
             reasons.append("no recovery plan found")
-        made = made.with_reason("; ".join(dict.fromkeys(reasons)) or None)
+        made = dataclasses.replace(made, adopted=adoptable,
+                                   reason="; ".join(dict.fromkeys(reasons)) or None)
         plan_dicts = [a.to_dict() for a in plan]
         return made, (plan_dicts if adoptable else remaining), (made.llm or None)
 

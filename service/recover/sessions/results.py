@@ -9,7 +9,7 @@ A recovery comes from one of two producers — the knowledge base's symbolic
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 from recover.actions import Action, parse_action
@@ -101,6 +101,3 @@ class Recovery:
         """No recovery (no strategy applies, or the nesting bound is reached)."""
         return cls(strategy=None, instruction=None, plan=(), source="symbolic",
                    validated=False, reason=reason)
-
-    def with_reason(self, reason: str | None) -> Recovery:
-        return replace(self, reason=reason)
