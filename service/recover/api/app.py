@@ -11,6 +11,7 @@ playground works with no internet access; the validator badge, which would call 
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -137,8 +138,17 @@ def check_database(settings: Settings) -> None:
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """Build the RECOVER app. ``settings`` default to the environment (``RECOVER_*``)."""
-    settings = settings or get_settings()
+    """Build the RECOVER app. ``settings`` default to the environment (``RECOVER_*``).
+
+    With no ``settings`` and no ``RECOVER_DB`` in the environment the session log is kept in
+    memory: ``RecoverClient(app=create_app())`` is an embedded, throw-away service and must not
+    leave a ``./recover.db`` in whatever directory a script runs from. ``recover serve`` passes
+    its settings explicitly, so a server keeps its file default (``./recover.db``).
+    """
+    if settings is None:
+        settings = get_settings()
+        if "RECOVER_DB" not in os.environ:
+            settings = settings.model_copy(update={"db": ":memory:"})
     check_database(settings)
     app = FastAPI(
         title="RECOVER",
