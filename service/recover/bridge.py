@@ -67,7 +67,10 @@ __all__ = [
     "PROLOG_DIR",
 ]
 
-PROLOG_DIR = Path(__file__).resolve().parents[2] / "prolog"
+# The repository's top-level prolog/ from a checkout, recover/_data/prolog from a wheel.
+from .resources import prolog_dir as _prolog_dir  # noqa: E402
+
+PROLOG_DIR = _prolog_dir()
 JANUS_MIN_VERSION = (9, 1, 12)
 
 Backend = Literal["auto", "janus", "pyswip"]

@@ -76,6 +76,8 @@ from typing import Union
 from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import OWL, RDF, RDFS, XSD
 
+from . import resources
+
 __all__ = [
     "FORMAT_VERSION",
     "OT",
@@ -85,10 +87,12 @@ __all__ = [
     "OntologyError",
     "compile_ontology",
     "compile_text",
+    "current_ontology",
     "default_paths",
     "ensure_compiled",
     "extra_output_path",
     "extra_source_files",
+    "installed_output_path",
     "is_stale",
     "main",
     "quote_atom",
@@ -332,13 +336,12 @@ def extra_output_path(extra: Sequence[Path], cache_dir: Path | None = None) -> P
 
     The key hashes the extra files' resolved paths, so each configuration has its own file
     (two labs on one machine do not overwrite each other) while the content digest inside the
-    file still decides staleness.  ``cache_dir`` defaults to ``$XDG_CACHE_HOME/recover/ontology``
-    (``~/.cache/recover/ontology``).  The directory holds only ``ontothor.pl``, because the
+    file still decides staleness.  ``cache_dir`` defaults to :func:`recover.resources.cache_dir`
+    (``~/.cache/recover/ontology``, or a temp dir when that cannot be written).  The directory holds only ``ontothor.pl``, because the
     bridge points Prolog's ``recover_ontology`` search path at it.
     """
     if cache_dir is None:
-        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-        cache_dir = Path(base) / "recover" / "ontology"
+        cache_dir = resources.cache_dir()
     key = hashlib.sha256("\n".join(str(Path(p).resolve()) for p in extra).encode("utf-8"))
     return Path(cache_dir) / key.hexdigest()[:16] / "ontothor.pl"
 
@@ -791,14 +794,50 @@ def swipl_load_check(out: Path, *, swipl: str = "swipl", timeout: float = 60.0) 
 
 
 def default_paths() -> tuple[Path, Path]:
-    """``(ontology_ttl, prolog/generated/ontothor.pl)`` of the project.
+    """``(ontology_ttl, prolog/generated/ontothor.pl)`` that ``recover compile`` works on.
 
     The working directory wins when it holds ``ontology_ttl/`` (running from a checkout);
-    otherwise the checkout this module lives in.
+    otherwise the data :mod:`recover.resources` finds: the checkout this module lives in, or,
+    from an installed wheel, the shipped Turtle with an output in the user's cache (nothing is
+    ever written inside site-packages; see :func:`current_ontology`).
     """
     cwd = Path.cwd()
-    root = cwd if (cwd / "ontology_ttl").is_dir() else Path(__file__).resolve().parents[2]
-    return root / "ontology_ttl", root / "prolog" / "generated" / "ontothor.pl"
+    if (cwd / "ontology_ttl").is_dir():
+        return cwd / "ontology_ttl", cwd / "prolog" / "generated" / "ontothor.pl"
+    ttl_dir = resources.ontology_ttl_dir()
+    if resources.from_source_tree():
+        return ttl_dir, resources.compiled_ontology()
+    return ttl_dir, installed_output_path(ttl_dir)
+
+
+def installed_output_path(ttl_dir: Path, cache_dir: Path | None = None) -> Path:
+    """Where OntoThor is recompiled when the shipped file is stale and must not be rewritten
+    (an installed wheel): ``<cache>/shipped-<key>/ontothor.pl``, keyed by the Turtle
+    directory's path so two installs (two venvs) do not share one file."""
+    if cache_dir is None:
+        cache_dir = resources.cache_dir()
+    key = hashlib.sha256(str(Path(ttl_dir).resolve()).encode("utf-8")).hexdigest()[:16]
+    return Path(cache_dir) / f"shipped-{key}" / "ontothor.pl"
+
+
+def current_ontology(ttl_dir: Path | None = None, shipped: Path | None = None) -> Path:
+    """The compiled OntoThor to load, compiling it first if the shipped file is stale.
+
+    From a checkout the shipped file itself (``prolog/generated/ontothor.pl``) is rewritten,
+    as ``recover compile`` would.  From an installed wheel the shipped file is only read: when
+    it is current it is returned as is (the normal case: the wheel carries a matching pair),
+    and when it is stale the Turtle is compiled into :func:`installed_output_path` instead.
+    """
+    ttl_dir = resources.ontology_ttl_dir() if ttl_dir is None else Path(ttl_dir)
+    shipped = resources.compiled_ontology() if shipped is None else Path(shipped)
+    if not is_stale(ttl_dir, shipped):
+        return shipped
+    if resources.from_source_tree():
+        compile_ontology(ttl_dir, shipped)
+        return shipped
+    out = installed_output_path(ttl_dir)
+    ensure_compiled(ttl_dir, out)
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:

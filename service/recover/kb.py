@@ -15,14 +15,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from .bridge import PROLOG_DIR, PrologBridge
+from . import resources
+from .bridge import PrologBridge
 
 __all__ = ["KnowledgeBase", "ONTOLOGY_DIR", "COMPILED_ONTOLOGY", "Action"]
 
 log = logging.getLogger(__name__)
 
-ONTOLOGY_DIR = PROLOG_DIR.parent / "ontology_ttl"
-COMPILED_ONTOLOGY = PROLOG_DIR / "generated" / "ontothor.pl"
+ONTOLOGY_DIR = resources.ontology_ttl_dir()
+COMPILED_ONTOLOGY = resources.compiled_ontology()
 
 #: An action as the knowledge base takes it: ``{"name": "put_in", "args": ["mug_1", "sink_1"]}``.
 Action = Mapping[str, Any]
@@ -68,9 +69,13 @@ class KnowledgeBase:
             log.info("ontology: OntoThor + %d extra file(s) compiled to %s", len(extra), out)
             ontology_dir = out.parent
         elif ontology_dir is None and compile_if_stale:
-            from .compiler import ensure_compiled
+            from .compiler import current_ontology
 
-            ensure_compiled(ONTOLOGY_DIR, COMPILED_ONTOLOGY)
+            # From a wheel a stale shipped file is recompiled into the user's cache, never
+            # inside site-packages; Prolog then loads that one.
+            out = current_ontology(ONTOLOGY_DIR, COMPILED_ONTOLOGY)
+            if out != COMPILED_ONTOLOGY:
+                ontology_dir = out.parent
         limit = time_limit_s or float(getattr(settings, "prolog_time_limit_s", 10.0) or 10.0)
         chosen = backend or str(getattr(settings, "prolog_bridge", "auto") or "auto")
         bridge = PrologBridge(backend=chosen, time_limit_s=limit, ontology_dir=ontology_dir)  # type: ignore[arg-type]
