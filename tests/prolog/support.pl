@@ -1,7 +1,7 @@
 /** <module> Shared helpers of the plunit suites
 
 Loading this module points the `recover_ontology` search path at the
-hand-made fixture ontology (`fixtures/ontothor.pl`) *before* `prolog/load.pl`
+fixture ontology (`fixtures/ontothor.pl`, compiled from `fixtures/ontothor.ttl`) *before* `prolog/load.pl`
 is loaded, so every suite runs against the same small, known ontology and
 never against the compiled OntoThor.
 
