@@ -8,6 +8,7 @@
 #                                       grounding with torch, AI2-THOR, bench, pytest,
 #                                       schemathesis, selenium) + Chromium for the browser test
 #   make setup / bench                  the core + all extras
+#   make wheel                          dist/recover-*.whl (prolog/ and ontology_ttl/ inside it)
 #
 # torch: `pip install torch` from PyPI alone pulls the CUDA build (GBs) on Linux. On a laptop
 # set RECOVER_TORCH_INDEX to PyTorch's CPU wheel index (see docs/README-ux.md); unset, torch
@@ -23,7 +24,7 @@ export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export LITELLM_LOCAL_MODEL_COST_MAP := True
 
-.PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean
+.PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean wheel
 
 setup: $(FULL)
 setup-core: $(CORE)
@@ -97,6 +98,14 @@ bench: setup
 	$(PY) bench/recovery_bench.py --tasks T12
 	$(PY) bench/detection_bench.py
 	$(PY) bench/kitchen_bench.py
+
+# A wheel of both packages (recover, recover_client) with the Prolog and the Turtle inside
+# (setup.py's build hook copies them into recover/_data); needs only a pip, so no setup runs:
+# the project venv's when there is one, else python3's.
+WHEEL_PY := $(if $(wildcard $(PY)),$(PY),python3)
+wheel:
+	$(WHEEL_PY) -m pip wheel . --no-deps -w dist
+	@ls -1 dist/recover-*.whl
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache

@@ -242,6 +242,11 @@ def test_the_wheel_runs_from_a_fresh_venv_outside_the_checkout(tmp_path: Path) -
                 time.sleep(0.5)
         assert health is not None, "no /healthz answer:\n" + (tmp_path / "serve.log").read_text()
         assert health["status"] == "ok" and health["knowledge_base"] is True, health
+        # The descriptions come from the shipped Turtle (read by rdflib, not by Prolog).
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/v1/ontology/actions",
+                                    timeout=30) as r:
+            actions = json.loads(r.read())["actions"]
+        assert actions and all(a["description"] for a in actions), actions[:2]
     finally:
         serve.terminate()
         try:
