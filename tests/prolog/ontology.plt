@@ -1,6 +1,6 @@
 /*  plunit: prolog/ontology.pl, the OntoThor access layer.
 
-    Runs against the hand-made fixture ontology (tests/prolog/fixtures/ontothor.pl),
+    Runs against the fixture ontology (tests/prolog/fixtures/ontothor.pl, compiled from ontothor.ttl),
     loaded by support.pl before prolog/load.pl.
 */
 :- use_module(support).
