@@ -12,13 +12,14 @@ refuses to start instead of misbehaving on the first request.
 from __future__ import annotations
 
 import os
-import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from recover.store import POSTGRES_SCHEMES, url_scheme
 
 RecoveryMode = Literal["symbolic", "llm", "llm_unvalidated", "llm_baseline"]
 """How a failure is recovered (INTERNALS.md §7).
@@ -43,8 +44,9 @@ class Settings(BaseSettings):
     # --- persistence -------------------------------------------------------------------
     db: str = Field(
         default="./recover.db",
-        description="SQLite file holding the session event log (RECOVER_DB). "
-        "':memory:' keeps it in memory (tests only: lost on exit).",
+        description="Where the session event log lives (RECOVER_DB): a SQLite file (the "
+        "embedded default), ':memory:' (tests only: lost on exit), or a PostgreSQL URL "
+        "postgresql://user:password@host:port/database shared by several replicas.",
     )
 
     # --- access --------------------------------------------------------------------------
@@ -179,22 +181,28 @@ class Settings(BaseSettings):
 
     @field_validator("db")
     @classmethod
-    def _db_not_blank(cls, value: str) -> str:
+    def _db_file_or_postgres_url(cls, value: str) -> str:
+        """A file path, ``:memory:`` or a PostgreSQL URL; any other URL fails at start-up
+        (it would otherwise become a directory named like its scheme next to the server)."""
         if not value.strip():
             raise ValueError("RECOVER_DB must name a file (or ':memory:')")
-        # A URL would otherwise become a directory named 'postgresql:' next to the server.
-        scheme = re.match(r"^([A-Za-z][A-Za-z0-9+.-]*)://", value.strip())
-        if scheme:
+        scheme = url_scheme(value)
+        if scheme is not None and scheme not in POSTGRES_SCHEMES:
             raise ValueError(
-                f"RECOVER_DB={scheme.group(1)}://… is a database URL; this server stores "
-                "sessions in a SQLite file only: set RECOVER_DB to a file path"
+                f"RECOVER_DB={scheme}://… is not a supported database URL: set RECOVER_DB to "
+                "a SQLite file path or to postgresql://user:password@host:port/database"
             )
-        return value
+        return value.strip() if scheme is not None else value
+
+    @property
+    def db_is_url(self) -> bool:
+        """Whether the sessions live in a database server (PostgreSQL), not a file."""
+        return url_scheme(self.db) is not None
 
     @property
     def db_path(self) -> Path | None:
-        """The database file, or None for an in-memory database."""
-        return None if self.db == ":memory:" else Path(self.db)
+        """The database file, or None for an in-memory database or a server URL."""
+        return None if self.db == ":memory:" or self.db_is_url else Path(self.db)
 
     @property
     def ontology_paths(self) -> tuple[Path, ...]:

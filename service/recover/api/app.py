@@ -32,7 +32,7 @@ from recover.api.routers import health, ontology, sessions, steps
 from recover.api.service import SessionService
 from recover.api.version import VERSION
 from recover.settings import Settings, get_settings
-from recover.store import DatabaseUnusable, SQLiteStore, Store
+from recover.store import DatabaseUnusable, Store, open_store
 
 log = logging.getLogger("recover.api")
 
@@ -106,7 +106,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     store: Store | None = None
     try:
         try:
-            store = await run_in_threadpool(SQLiteStore, settings.db)
+            store = await run_in_threadpool(open_store, settings.db)
         except DatabaseUnusable as exc:
             log.critical("%s", exc)
             raise
@@ -128,13 +128,14 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
 def check_database(settings: Settings) -> None:
     """Open the session database once, before anything starts.
 
-    A corrupt, read-only or foreign file raises :class:`DatabaseUnusable`, which is also a
-    ``SystemExit`` carrying one line (the file and what to do): ``recover serve`` then stops
-    with that line instead of a traceback from inside the ASGI lifespan.
+    A corrupt, read-only or foreign file — or, for a PostgreSQL URL, a bad URL, an
+    unreachable server or refused credentials — raises :class:`DatabaseUnusable`, which is
+    also a ``SystemExit`` carrying one line (the database and what to do): ``recover serve``
+    then stops with that line instead of a traceback from inside the ASGI lifespan.
     """
-    if settings.db_path is None:
+    if settings.db == ":memory:":
         return
-    SQLiteStore(settings.db).close()
+    open_store(settings.db).close()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

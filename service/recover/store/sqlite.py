@@ -1,146 +1,37 @@
-"""Session persistence: an append-only event log per session, behind a small protocol.
+"""The embedded session store: one SQLite file in WAL mode (the default ``RECOVER_DB``).
 
-Why an event log: the service must survive a crash (SIGKILL included) and continue every
-session with the same verdicts. The Prolog world state of a session is rebuilt by replaying
-its logged requests (INTERNALS.md §7), so the log is the truth and the Prolog state a cache.
-Every accepted request is appended *before* its response is sent; nothing acknowledged is
-lost.
-
-The :class:`Store` protocol is deliberately small (create, get, list, append, events,
-delete) so that a shared database can replace the embedded SQLite file when several
-replicas run behind a load balancer: a PostgreSQL store implements the same six methods
-with the same optimistic check — an append names the sequence number it expects, and a
-concurrent writer that got there first makes it fail with :class:`StaleSessionError`
-instead of silently interleaving two histories.
-
-:class:`SQLiteStore` is the embedded default: one connection in WAL mode guarded by a lock,
-so it is safe to call from any thread (the API runs it in the thread pool, never on the
-event loop). JSON is stored ASCII-escaped so that no client string can break the encoding.
+Why SQLite: a single server needs no database to install, and an append-only log in WAL
+mode with ``synchronous=FULL`` survives a killed process and a power cut. One connection
+guarded by a lock makes it safe to call from any thread (the API runs it in the thread pool,
+never on the event loop). JSON is stored ASCII-escaped so that no client string can break the
+encoding (:func:`recover.store.base.dumps`, shared with the PostgreSQL store).
 """
 
 from __future__ import annotations
 
-import json
-import logging
 import sqlite3
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Protocol, runtime_checkable
+from typing import Any, Literal
 
-SCHEMA_VERSION = 1
-
-log = logging.getLogger("recover.store")
-
-EventKind = Literal["step", "observation"]
-
-
-class StoreError(RuntimeError):
-    """Base class of persistence errors."""
-
-
-class StoreWriteError(StoreError):
-    """A write failed for a reason outside the request (disk full, read-only file, I/O
-    error). Nothing was written; the API answers 503 ``store_unavailable``."""
-
-
-class DatabaseUnusable(StoreError, SystemExit):
-    """The database file cannot be opened or used (corrupt, read-only, not a database).
-
-    Also a :class:`SystemExit` whose code is the one-line message, so ``recover serve``
-    stops with that line instead of a traceback."""
-
-    def __init__(self, path: str, reason: str) -> None:
-        message = (f"recover: cannot use the session database {path}: {reason}. "
-                   "Restore it from a backup, or move it away to start with an empty one "
-                   "(RECOVER_DB names another file)")
-        super().__init__(message)
-        self.code = message
-        self.path = path
-
-
-class SessionExistsError(StoreError):
-    """A session with this id is already stored."""
-
-
-class SessionGoneError(StoreError):
-    """The session does not exist (never created, or deleted meanwhile)."""
-
-
-class StaleSessionError(StoreError):
-    """Another writer appended to the session first (optimistic concurrency check)."""
-
-
-@dataclass(slots=True)
-class SessionRecord:
-    """A stored session.
-
-    ``doc`` is written once at creation (task, humans, mode, initial observation, plan
-    check, adopted plan). ``state`` is the snapshot after the newest event (remaining plan,
-    counters, cost), rewritten in the same transaction as each append so that reading a
-    session never needs a replay. ``seq`` is the number of events appended so far.
-    """
-
-    id: str
-    created_at: float
-    updated_at: float
-    seq: int
-    doc: dict[str, Any]
-    state: dict[str, Any]
-
-
-@dataclass(slots=True)
-class EventRecord:
-    """One accepted request and what the service answered (``seq`` is 1-based)."""
-
-    session_id: str
-    seq: int
-    kind: str
-    at: float
-    data: dict[str, Any] = field(default_factory=dict)
-
-
-@runtime_checkable
-class Store(Protocol):
-    """What the service needs from persistence. Every method is blocking and thread-safe."""
-
-    def create_session(self, record: SessionRecord) -> None:
-        """Store a new session; :class:`SessionExistsError` if the id is taken."""
-
-    def get_session(self, session_id: str) -> SessionRecord | None:
-        """The session, or None."""
-
-    def list_sessions(self, *, limit: int, offset: int) -> tuple[list[SessionRecord], int]:
-        """A page of sessions, newest first, and the total count."""
-
-    def append_event(
-        self, event: EventRecord, *, state: dict[str, Any], expected_seq: int
-    ) -> None:
-        """Append ``event`` (whose seq must be ``expected_seq + 1``) and replace the state.
-
-        :class:`SessionGoneError` if the session is gone, :class:`StaleSessionError` if its
-        seq is no longer ``expected_seq``. Atomic: either both happen or neither.
-        """
-
-    def events(self, session_id: str) -> list[EventRecord]:
-        """All events of a session in order (empty if none or unknown)."""
-
-    def delete_session(self, session_id: str) -> bool:
-        """Delete a session and its events; False if it did not exist."""
-
-    def ping(self) -> bool:
-        """Whether the store answers (for /healthz)."""
-
-    def close(self) -> None:
-        """Release the connection(s)."""
-
-
-def _dumps(value: Any) -> str:
-    # ensure_ascii: lone surrogates and odd code points stay representable in any encoding.
-    return json.dumps(value, ensure_ascii=True, separators=(",", ":"), allow_nan=False)
-
+from recover.store.base import (
+    SCHEMA_VERSION,
+    DatabaseUnusable,
+    EventRecord,
+    SessionExistsError,
+    SessionGoneError,
+    SessionRecord,
+    StaleSessionError,
+    StoreError,
+    StoreWriteError,
+    dumps,
+    event_or_none,
+    log,
+    reason,
+    session_or_none,
+)
 
 _SCHEMA: Sequence[str] = (
     """CREATE TABLE IF NOT EXISTS meta (
@@ -181,7 +72,7 @@ class SQLiteStore:
         except DatabaseUnusable:
             raise
         except (sqlite3.DatabaseError, OSError, ValueError) as exc:
-            raise DatabaseUnusable(self.path, _reason(exc)) from None
+            raise DatabaseUnusable(self.path, reason(exc)) from None
 
     def _open(self, synchronous: str) -> None:
         if self.path != ":memory:":
@@ -232,35 +123,13 @@ class SQLiteStore:
 
     def _failed(self, exc: sqlite3.Error) -> StoreWriteError:
         """Record a failed write (for /healthz) and wrap it."""
-        self._write_failed = _reason(exc)
+        self._write_failed = reason(exc)
         log.error("store write failed on %s: %s", self.path, self._write_failed)
         return StoreWriteError(f"cannot write to {self.path}: {self._write_failed}")
 
-    # -- helpers ------------------------------------------------------------------------
-    @classmethod
-    def _session_or_none(cls, row: sqlite3.Row) -> SessionRecord | None:
-        """The record, or None (with a warning) when the row cannot be decoded: one
-        corrupt row must not make every listing fail."""
-        try:
-            return cls._session(row)
-        except (ValueError, TypeError, KeyError, IndexError) as exc:
-            log.warning("skipping corrupt session row %r: %s", _row_id(row), exc)
-            return None
-
-    @staticmethod
-    def _session(row: sqlite3.Row) -> SessionRecord:
-        return SessionRecord(
-            id=row["id"],
-            created_at=row["created_at"],
-            updated_at=row["updated_at"],
-            seq=row["seq"],
-            doc=json.loads(row["doc"]),
-            state=json.loads(row["state"]),
-        )
-
     # -- Store --------------------------------------------------------------------------
     def create_session(self, record: SessionRecord) -> None:
-        doc, state = _dumps(record.doc), _dumps(record.state)
+        doc, state = dumps(record.doc), dumps(record.state)
         with self._lock:
             try:
                 self._conn.execute(
@@ -280,7 +149,7 @@ class SQLiteStore:
             row = self._conn.execute(
                 "SELECT * FROM sessions WHERE id = ?", (session_id,)
             ).fetchone()
-        return None if row is None else self._session_or_none(row)
+        return None if row is None else session_or_none(row)
 
     def list_sessions(self, *, limit: int, offset: int) -> tuple[list[SessionRecord], int]:
         with self._lock:
@@ -289,7 +158,7 @@ class SQLiteStore:
                 (limit, offset),
             ).fetchall()
             total = self._conn.execute("SELECT COUNT(*) FROM sessions").fetchone()[0]
-        records = [rec for r in rows if (rec := self._session_or_none(r)) is not None]
+        records = [rec for r in rows if (rec := session_or_none(r)) is not None]
         return records, int(total)
 
     def append_event(
@@ -297,7 +166,7 @@ class SQLiteStore:
     ) -> None:
         if event.seq != expected_seq + 1:
             raise ValueError("event.seq must be expected_seq + 1")
-        data, state_text = _dumps(event.data), _dumps(state)
+        data, state_text = dumps(event.data), dumps(state)
         with self._lock:
             cur = self._conn.cursor()
             try:
@@ -329,19 +198,23 @@ class SQLiteStore:
             self._write_failed = None
 
     def events(self, session_id: str) -> list[EventRecord]:
+        return self._events(
+            "SELECT * FROM events WHERE session_id = ? ORDER BY seq", (session_id,))
+
+    def event_at(self, session_id: str, seq: int) -> EventRecord | None:
+        found = self._events(  # the primary key (session_id, seq): one index lookup
+            "SELECT * FROM events WHERE session_id = ? AND seq = ?", (session_id, seq))
+        return found[0] if found else None
+
+    def events_since(self, session_id: str, seq: int) -> list[EventRecord]:
+        return self._events(
+            "SELECT * FROM events WHERE session_id = ? AND seq > ? ORDER BY seq",
+            (session_id, seq))
+
+    def _events(self, sql: str, params: tuple[Any, ...]) -> list[EventRecord]:
         with self._lock:
-            rows = self._conn.execute(
-                "SELECT * FROM events WHERE session_id = ? ORDER BY seq", (session_id,)
-            ).fetchall()
-        out: list[EventRecord] = []
-        for r in rows:
-            try:
-                data = json.loads(r["data"])
-            except (ValueError, TypeError) as exc:
-                log.warning("skipping corrupt event %s/%s: %s", session_id, r["seq"], exc)
-                continue
-            out.append(EventRecord(r["session_id"], r["seq"], r["kind"], r["at"], data))
-        return out
+            rows = self._conn.execute(sql, params).fetchall()
+        return [ev for r in rows if (ev := event_or_none(r)) is not None]
 
     def delete_session(self, session_id: str) -> bool:
         with self._lock:
@@ -385,7 +258,7 @@ class SQLiteStore:
             finally:
                 self._rollback()
         except sqlite3.Error as exc:
-            self._write_failed = self._write_failed or _reason(exc)
+            self._write_failed = self._write_failed or reason(exc)
             return False
         finally:
             self._lock.release()
@@ -395,20 +268,3 @@ class SQLiteStore:
         with self._lock:
             self._conn.close()
 
-
-def _reason(exc: BaseException) -> str:
-    """One line saying why a database operation failed."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text[:200]
-
-
-def _row_id(row: sqlite3.Row) -> str:
-    try:
-        return str(row["id"])
-    except (IndexError, KeyError):
-        return "?"
-
-
-def now() -> float:
-    """Wall-clock seconds since the epoch (one place, so tests could freeze it)."""
-    return time.time()
