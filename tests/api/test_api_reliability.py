@@ -344,9 +344,10 @@ def test_a_database_url_is_refused_instead_of_becoming_a_directory(tmp_path: Pat
     from pydantic import ValidationError
 
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(ValidationError, match="SQLite file"):
-        Settings(db="postgresql://user@db/recover")
-    assert not (tmp_path / "postgresql:").exists()
+    # postgresql:// selects the PostgreSQL store (tests/store); any other URL is refused.
+    with pytest.raises(ValidationError, match="SQLite file path or to postgresql://"):
+        Settings(db="mysql://user@db/recover")
+    assert not (tmp_path / "mysql:").exists()
 
 
 # ------------------------------------------------------------ 6. refusals keep the session

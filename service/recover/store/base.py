@@ -149,6 +149,20 @@ def dumps(value: Any) -> str:
     return json.dumps(value, ensure_ascii=True, separators=(",", ":"), allow_nan=False)
 
 
+def storable_id(session_id: str) -> bool:
+    """Whether a backend can hold this session id at all: UTF-8 text without NUL
+    (PostgreSQL's TEXT refuses NUL, and neither driver encodes a lone surrogate). An id that
+    is not storable names no session: looking it up finds nothing, creating it is a
+    ValueError — the same answers in every backend."""
+    if "\x00" in session_id:
+        return False
+    try:
+        session_id.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def session_from_row(row: Mapping[str, Any]) -> SessionRecord:
     """A :class:`SessionRecord` from a row with the columns of the ``sessions`` table."""
     return SessionRecord(

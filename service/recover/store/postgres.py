@@ -52,6 +52,7 @@ from recover.store.base import (
     reason,
     redact,
     session_or_none,
+    storable_id,
 )
 
 T = TypeVar("T")
@@ -102,12 +103,6 @@ _SCHEMA: tuple[str, ...] = (
 _EVENT_COLUMNS = "session_id, seq, kind, at, data"
 
 
-def _valid_id(session_id: str) -> bool:
-    """Whether PostgreSQL can hold this id at all: TEXT refuses NUL, so an id with one can
-    name no stored session (SQLite would look it up and find nothing: the same answer)."""
-    return "\x00" not in session_id
-
-
 class PostgresStore:
     """A :class:`~recover.store.base.Store` in a PostgreSQL database (psycopg 3).
 
@@ -125,6 +120,7 @@ class PostgresStore:
         self._lock = threading.Lock()
         self._conn: psycopg.Connection[dict[str, Any]] | None = None
         self._write_failed: str | None = None  # why the last call failed, until a write works
+        self._opening = True  # failures while opening are DatabaseUnusable: one line, no log
         try:
             params = conninfo_to_dict(url)
             self._conninfo = make_conninfo(
@@ -143,6 +139,7 @@ class PostgresStore:
             self._drop()
             cause = exc.__cause__ if isinstance(exc, StoreWriteError) and exc.__cause__ else exc
             raise DatabaseUnusable(self.path, reason(cause), SERVER_ADVICE) from None
+        self._opening = False
 
     # -- the connection -------------------------------------------------------------------
     def _live(self) -> psycopg.Connection[dict[str, Any]]:
@@ -180,7 +177,8 @@ class PostgresStore:
         if connecting or isinstance(exc, (psycopg.OperationalError, psycopg.InterfaceError)):
             self._drop()
         what = "reach" if connecting else "use"
-        log.error("store call failed on %s: %s", self.path, self._write_failed)
+        if not self._opening:
+            log.error("store call failed on %s: %s", self.path, self._write_failed)
         return StoreWriteError(f"cannot {what} {self.path}: {self._write_failed}")
 
     def _call(self, work: Callable[[psycopg.Connection[dict[str, Any]]], T], *,
@@ -216,8 +214,8 @@ class PostgresStore:
 
     # -- Store ------------------------------------------------------------------------------
     def create_session(self, record: SessionRecord) -> None:
-        if not _valid_id(record.id):
-            raise ValueError("a session id cannot contain NUL")
+        if not storable_id(record.id):
+            raise ValueError("a session id must be UTF-8 text without NUL")
         params = (record.id, record.created_at, record.updated_at, record.seq,
                   dumps(record.doc), dumps(record.state))
 
@@ -231,7 +229,7 @@ class PostgresStore:
         self._call(work, write=True)
 
     def get_session(self, session_id: str) -> SessionRecord | None:
-        if not _valid_id(session_id):
+        if not storable_id(session_id):
             return None
         row = self._call(lambda conn: conn.execute(
             "SELECT * FROM recover_sessions WHERE id = %s", (session_id,)).fetchone())
@@ -255,7 +253,7 @@ class PostgresStore:
     ) -> None:
         if event.seq != expected_seq + 1:
             raise ValueError("event.seq must be expected_seq + 1")
-        if not _valid_id(event.session_id):
+        if not storable_id(event.session_id):
             raise SessionGoneError(event.session_id)
         data, state_text = dumps(event.data), dumps(state)
 
@@ -300,13 +298,13 @@ class PostgresStore:
                             (session_id, seq))
 
     def _events(self, sql: str, params: tuple[Any, ...]) -> list[EventRecord]:
-        if not _valid_id(params[0]):
+        if not storable_id(params[0]):
             return []
         rows = self._call(lambda conn: conn.execute(sql, params).fetchall())
         return [ev for r in rows if (ev := event_or_none(r)) is not None]
 
     def delete_session(self, session_id: str) -> bool:
-        if not _valid_id(session_id):
+        if not storable_id(session_id):
             return False
 
         def work(conn: psycopg.Connection[dict[str, Any]]) -> bool:

@@ -31,6 +31,7 @@ from recover.store.base import (
     log,
     reason,
     session_or_none,
+    storable_id,
 )
 
 _SCHEMA: Sequence[str] = (
@@ -129,6 +130,8 @@ class SQLiteStore:
 
     # -- Store --------------------------------------------------------------------------
     def create_session(self, record: SessionRecord) -> None:
+        if not storable_id(record.id):
+            raise ValueError("a session id must be UTF-8 text without NUL")
         doc, state = dumps(record.doc), dumps(record.state)
         with self._lock:
             try:
@@ -145,6 +148,8 @@ class SQLiteStore:
             self._write_failed = None
 
     def get_session(self, session_id: str) -> SessionRecord | None:
+        if not storable_id(session_id):
+            return None
         with self._lock:
             row = self._conn.execute(
                 "SELECT * FROM sessions WHERE id = ?", (session_id,)
@@ -166,6 +171,8 @@ class SQLiteStore:
     ) -> None:
         if event.seq != expected_seq + 1:
             raise ValueError("event.seq must be expected_seq + 1")
+        if not storable_id(event.session_id):
+            raise SessionGoneError(event.session_id)
         data, state_text = dumps(event.data), dumps(state)
         with self._lock:
             cur = self._conn.cursor()
@@ -212,11 +219,15 @@ class SQLiteStore:
             (session_id, seq))
 
     def _events(self, sql: str, params: tuple[Any, ...]) -> list[EventRecord]:
+        if not storable_id(params[0]):
+            return []
         with self._lock:
             rows = self._conn.execute(sql, params).fetchall()
         return [ev for r in rows if (ev := event_or_none(r)) is not None]
 
     def delete_session(self, session_id: str) -> bool:
+        if not storable_id(session_id):
+            return False
         with self._lock:
             cur = self._conn.cursor()
             try:
