@@ -20,15 +20,18 @@ PIP   := $(VENV)/bin/pip
 CORE  := $(VENV)/.recover-core
 FULL  := $(VENV)/.recover-full
 BROWSER := $(VENV)/.recover-browser
+POSTGRES := $(VENV)/.recover-postgres
 export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export LITELLM_LOCAL_MODEL_COST_MAP := True
 
 .PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean wheel
+.PHONY: setup-postgres
 
 setup: $(FULL)
 setup-core: $(CORE)
 setup-browser: $(BROWSER)
+setup-postgres: $(POSTGRES)
 
 # SWI-Prolog from the OS packages (Debian 12: 9.0.4 -> pyswip; Debian 13: 9.2.9 -> janus-swi),
 # then a venv with the package and its core dependencies only.
@@ -69,6 +72,18 @@ $(BROWSER): $(CORE)
 	else echo ">> no apt-get: install chromium and chromedriver yourself, or the browser test is skipped"; fi
 	@touch $(BROWSER)
 
+# PostgreSQL's server binaries for the store suite on PostgreSQL (tests/store): the tests
+# start a throw-away server from them (tests/pg_support.py); no service is configured.
+$(POSTGRES): $(CORE)
+	@if ls /usr/lib/postgresql/*/bin/pg_ctl >/dev/null 2>&1 || command -v pg_ctl >/dev/null 2>&1; then :; \
+	elif command -v apt-get >/dev/null 2>&1; then \
+	  echo ">> installing PostgreSQL from the OS packages for the PostgreSQL store tests (about a minute)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] && echo "" || echo sudo ); \
+	  { $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq postgresql; } \
+	    || echo ">> could not install PostgreSQL: the PostgreSQL store tests will be skipped"; \
+	else echo ">> no apt-get: install PostgreSQL yourself, or the PostgreSQL store tests are skipped"; fi
+	@touch $(POSTGRES)
+
 compile: setup-core
 	$(VENV)/bin/recover compile
 
@@ -91,6 +106,9 @@ test: setup setup-browser compile
 
 test-heavy: setup setup-browser compile
 	$(PY) -m pytest -q -m heavy
+
+# The store suite runs on PostgreSQL too: its server binaries come with the test setup.
+test test-heavy: setup-postgres
 
 bench: setup
 	$(VENV)/bin/recover bench --json bench/results/symbolic.json --plot bench/results/symbolic.png
