@@ -256,6 +256,14 @@ def test_a_second_store_sees_the_first_ones_writes_at_once(backend: Backend) -> 
     assert two.delete_session("s1") and one.get_session("s1") is None
 
 
+def test_a_closed_store_is_reported_down(backend: Backend) -> None:
+    store = backend.open()
+    assert store.ping() is True
+    store.close()
+    assert store.ping() is False
+    assert backend.open().ping() is True  # the database itself is fine
+
+
 def test_a_newer_schema_is_refused_with_one_line(backend: Backend) -> None:
     backend.open().close()
     backend.sql("UPDATE {meta} SET value = '99' WHERE key = 'schema_version'")
@@ -474,6 +482,37 @@ def test_a_row_held_by_another_writer_is_waited_for_boundedly(pg_url: str) -> No
         assert [e.seq for e in store.events("s1")] == [1]
     finally:
         store.close()
+
+
+def test_a_user_without_create_rights_runs_on_an_existing_schema(pg_url: str) -> None:
+    """Created once (by an administrator or a first start), the schema is not touched
+    again: a role that may only read and write the tables opens the store and works."""
+    import psycopg
+
+    open_store(pg_url).close()
+    with psycopg.connect(pg_url, autocommit=True) as admin:
+        admin.execute("DROP ROLE IF EXISTS recover_app")
+        admin.execute("CREATE ROLE recover_app LOGIN")
+        admin.execute("REVOKE CREATE ON SCHEMA public FROM PUBLIC")
+        admin.execute("GRANT SELECT, INSERT, UPDATE, DELETE ON recover_meta, recover_sessions, "
+                      "recover_events TO recover_app")
+    app_url = pg_url.replace("postgresql://postgres@", "postgresql://recover_app@")
+    try:
+        store = open_store(app_url)
+        try:
+            store.create_session(_rec("s1"))
+            _append(store, "s1", 1)
+            assert store.ping() and store.delete_session("s1")
+        finally:
+            store.close()
+        with psycopg.connect(pg_url, autocommit=True) as admin:  # an empty database: refused
+            admin.execute("DROP TABLE recover_events, recover_sessions, recover_meta")
+        with pytest.raises(DatabaseUnusable, match="permission denied"):
+            open_store(app_url)
+    finally:
+        with psycopg.connect(pg_url, autocommit=True) as admin:
+            admin.execute("DROP OWNED BY recover_app")
+            admin.execute("DROP ROLE recover_app")
 
 
 def test_two_stores_create_the_schema_together(pg_url: str) -> None:

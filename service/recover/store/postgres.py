@@ -100,6 +100,10 @@ _SCHEMA: tuple[str, ...] = (
     "ON recover_sessions(created_at DESC, id)",
 )
 
+#: What _SCHEMA creates (checked before creating anything).
+_SCHEMA_OBJECTS = ("recover_meta", "recover_sessions", "recover_events",
+                   "recover_sessions_by_time")
+
 _EVENT_COLUMNS = "session_id, seq, kind, at, data"
 
 
@@ -121,6 +125,7 @@ class PostgresStore:
         self._conn: psycopg.Connection[dict[str, Any]] | None = None
         self._write_failed: str | None = None  # why the last call failed, until a write works
         self._opening = True  # failures while opening are DatabaseUnusable: one line, no log
+        self._closed = False  # a closed store never reconnects behind its owner's back
         try:
             params = conninfo_to_dict(url)
             self._conninfo = make_conninfo(
@@ -144,6 +149,8 @@ class PostgresStore:
     # -- the connection -------------------------------------------------------------------
     def _live(self) -> psycopg.Connection[dict[str, Any]]:
         """The open connection, (re)connecting if there is none (call under the lock)."""
+        if self._closed:
+            raise StoreWriteError(f"the store of {self.path} is closed")
         if self._conn is not None and not self._conn.closed and not self._conn.broken:
             return self._conn
         self._drop()
@@ -198,10 +205,17 @@ class PostgresStore:
             return result
 
     def _create_schema(self, conn: psycopg.Connection[dict[str, Any]]) -> None:
+        """Create what is missing and check the schema version. A schema that is complete
+        already is not touched, so a user with read/write rights only (no CREATE) can run
+        the service once an administrator (or a first start) created it."""
         with conn.transaction():
             conn.execute("SELECT pg_advisory_xact_lock(%s)", (_SCHEMA_LOCK,))
-            for statement in _SCHEMA:
-                conn.execute(statement)
+            present = conn.execute(
+                "SELECT " + " AND ".join(f"to_regclass('{name}') IS NOT NULL"
+                                         for name in _SCHEMA_OBJECTS) + " AS ok").fetchone()
+            if not (present and present["ok"]):
+                for statement in _SCHEMA:
+                    conn.execute(statement)
             row = conn.execute(
                 "SELECT value FROM recover_meta WHERE key = 'schema_version'").fetchone()
             if row is None:
@@ -210,7 +224,9 @@ class PostgresStore:
             elif int(row["value"]) > SCHEMA_VERSION:
                 raise DatabaseUnusable(
                     self.path, f"it was written by a newer RECOVER "
-                    f"(schema {row['value']} > {SCHEMA_VERSION})", SERVER_ADVICE)
+                    f"(schema {row['value']} > {SCHEMA_VERSION})",
+                    "Run that RECOVER version or a newer one, or point RECOVER_DB at another "
+                    "database")
 
     # -- Store ------------------------------------------------------------------------------
     def create_session(self, record: SessionRecord) -> None:
@@ -345,4 +361,5 @@ class PostgresStore:
 
     def close(self) -> None:
         with self._lock:
+            self._closed = True
             self._drop()
