@@ -35,7 +35,7 @@ RUN pip install --upgrade pip \
 WORKDIR /app
 COPY . /app
 # Editable install: the knowledge base finds prolog/ and ontology_ttl/ next to the sources.
-RUN pip install -e '/app[janus,llm]' \
+RUN pip install -e '/app[janus,llm,postgres]' \
  && python -c "import janus_swi" \
  && recover compile
 
