@@ -8,14 +8,14 @@
 %
 % Compiler format: 1
 % Sources: core.ttl, failures.ttl, humans.ttl, ithor_types.ttl, objects.ttl, sounds.ttl, strategies.ttl
-% Facts: 2593
+% Facts: 2607
 
 :- set_prolog_flag(double_quotes, string).
 
 %! source_sha256(?Hex:atom) is det.
 %
 %  SHA-256 of the concatenated sorted TTL files this file was compiled from.
-source_sha256('0c30da6eabe34f87701208de8d3d8b245f09d1049a6cde77650f35d21e634bcb').
+source_sha256('da47c0f60c4e58688632548f56853eec8ac42c965971186047256303cea76ef8').
 
 %! ot(?Subject, ?Predicate, ?Object) is nondet.
 %
@@ -497,6 +497,7 @@ ot('CloseMicrowaveSound', soundOfObject, 'Microwave').
 ot('CloseMicrowaveSound', subClassOf, 'AppliancesSound').
 ot('CloseMicrowaveSound', type, 'owl:Class').
 ot('CloseObj', actionName, "close_obj").
+ot('CloseObj', argumentRoles, "object").
 ot('CloseObj', arity, 1).
 ot('CloseObj', comment, "close_obj(O): close the reachable, open, openable object O.").
 ot('CloseObj', subClassOf, 'ActionWithoutHeldObject').
@@ -593,6 +594,7 @@ ot('CrackEggSound', soundOfObject, 'Egg').
 ot('CrackEggSound', subClassOf, 'ObjectInteractionSound').
 ot('CrackEggSound', type, 'owl:Class').
 ot('CrackObj', actionName, "crack_obj").
+ot('CrackObj', argumentRoles, "object").
 ot('CrackObj', arity, 1).
 ot('CrackObj', comment, "crack_obj(O): crack the held crackable object O (an egg) over the receptacle the robot is at (a pan, bowl or plate); O becomes O_cracked of its cracked class in that receptacle and the gripper is empty.").
 ot('CrackObj', subClassOf, 'ActionWithHeldObject').
@@ -1255,6 +1257,7 @@ ot('NavigateFirst', template, "navigate_to_obj(?target)").
 ot('NavigateFirst', treats, 'MissingNavigationFailure').
 ot('NavigateFirst', type, 'RecoveryStrategy').
 ot('NavigateToObj', actionName, "navigate_to_obj").
+ot('NavigateToObj', argumentRoles, "object").
 ot('NavigateToObj', arity, 1).
 ot('NavigateToObj', comment, "navigate_to_obj(X): move the robot to X. Afterwards the robot can manipulate X, what X is in or on, what is in or on X, and what is near X. Not possible on a held object.").
 ot('NavigateToObj', subClassOf, 'NonInteractiveAction').
@@ -1319,6 +1322,7 @@ ot('ObservationEvent', comment, "An event in which the robot looked at the scene
 ot('ObservationEvent', subClassOf, 'Event').
 ot('ObservationEvent', type, 'owl:Class').
 ot('Observe', actionName, "observe").
+ot('Observe', argumentRoles, "").
 ot('Observe', arity, 0).
 ot('Observe', comment, "observe: look at the scene without acting; the action of every observation event.").
 ot('Observe', subClassOf, 'NonInteractiveAction').
@@ -1365,6 +1369,7 @@ ot('OpenMicrowaveSound', soundOfObject, 'Microwave').
 ot('OpenMicrowaveSound', subClassOf, 'AppliancesSound').
 ot('OpenMicrowaveSound', type, 'owl:Class').
 ot('OpenObj', actionName, "open_obj").
+ot('OpenObj', argumentRoles, "object").
 ot('OpenObj', arity, 1).
 ot('OpenObj', comment, "open_obj(O): open the reachable, closed, openable object O (fridge, microwave, cabinet, drawer).").
 ot('OpenObj', subClassOf, 'ActionWithoutHeldObject').
@@ -1489,6 +1494,7 @@ ot('PhysicalProperty', comment, "An attribute of a kind of physical object that 
 ot('PhysicalProperty', subClassOf, 'owl:Thing').
 ot('PhysicalProperty', type, 'owl:Class').
 ot('PickUp', actionName, "pick_up").
+ot('PickUp', argumentRoles, "object").
 ot('PickUp', arity, 1).
 ot('PickUp', comment, "pick_up(O): take the reachable pickupable object O into the empty gripper; O must not be inside a closed receptacle nor have anything blocking it.").
 ot('PickUp', subClassOf, 'ObjectMovementAction').
@@ -1613,6 +1619,7 @@ ot('PotatoSliced', lacksProperty, 'Sliceable').
 ot('PotatoSliced', subClassOf, 'Potato').
 ot('PotatoSliced', type, 'owl:Class').
 ot('Pour', actionName, "pour").
+ot('Pour', argumentRoles, "object target").
 ot('Pour', arity, 2).
 ot('Pour', comment, "pour(O, T): pour the liquid of the held container O into T, which must be reachable; O becomes empty and T, if fillable, holds the liquid (a sink basin just drains it).").
 ot('Pour', subClassOf, 'ActionWithHeldObject').
@@ -1627,6 +1634,7 @@ ot('PreferenceViolationFailure', type, 'owl:Class').
 ot('PrefixNow', comment, "Do the instantiated template now: put it in front of the remaining plan.").
 ot('PrefixNow', type, 'PlanEdit').
 ot('PutIn', actionName, "put_in").
+ot('PutIn', argumentRoles, "object receptacle").
 ot('PutIn', arity, 2).
 ot('PutIn', comment, "put_in(O, R): put the held object O inside the reachable receptacle R, which must not be closed nor (if single-slot) hold another object.").
 ot('PutIn', subClassOf, 'ObjectMovementAction').
@@ -1637,6 +1645,7 @@ ot('PutObjectSound', soundOfAction, 'PutOn').
 ot('PutObjectSound', subClassOf, 'ObjectInteractionSound').
 ot('PutObjectSound', type, 'owl:Class').
 ot('PutOn', actionName, "put_on").
+ot('PutOn', argumentRoles, "object receptacle").
 ot('PutOn', arity, 2).
 ot('PutOn', comment, "put_on(O, R): put the held object O on top of the reachable receptacle R, which (if single-slot) must not hold another object.").
 ot('PutOn', subClassOf, 'ObjectMovementAction').
@@ -1843,6 +1852,7 @@ ot('SliceBreadSound', soundOfObject, 'Bread').
 ot('SliceBreadSound', subClassOf, 'ObjectInteractionSound').
 ot('SliceBreadSound', type, 'owl:Class').
 ot('SliceObj', actionName, "slice_obj").
+ot('SliceObj', argumentRoles, "object").
 ot('SliceObj', arity, 1).
 ot('SliceObj', comment, "slice_obj(O): slice the reachable sliceable object O with the slicing tool (knife) in the gripper; O becomes sliced and two slices of its Sliced class appear where it is.").
 ot('SliceObj', subClassOf, 'ActionWithHeldObject').
@@ -2165,6 +2175,7 @@ ot('Toaster', hasProperty, 'Toggleable').
 ot('Toaster', subClassOf, 'Appliance').
 ot('Toaster', type, 'owl:Class').
 ot('ToggleOff', actionName, "toggle_off").
+ot('ToggleOff', argumentRoles, "object").
 ot('ToggleOff', arity, 1).
 ot('ToggleOff', comment, "toggle_off(O): switch off the reachable toggleable object O.").
 ot('ToggleOff', subClassOf, 'ActionWithoutHeldObject').
@@ -2195,6 +2206,7 @@ ot('ToggleOffToasterSound', soundOfObject, 'Toaster').
 ot('ToggleOffToasterSound', subClassOf, 'AppliancesSound').
 ot('ToggleOffToasterSound', type, 'owl:Class').
 ot('ToggleOn', actionName, "toggle_on").
+ot('ToggleOn', argumentRoles, "object").
 ot('ToggleOn', arity, 1).
 ot('ToggleOn', comment, "toggle_on(O): switch on the reachable toggleable object O; an appliance then acts on what is in or on it (a coffee machine fills the mug inside it, a faucet fills and washes what is in its sink basin, a burner heats and cooks).").
 ot('ToggleOn', subClassOf, 'ActionWithoutHeldObject').
@@ -2504,6 +2516,8 @@ ot(appliesWhen, comment, "On a recovery strategy: a condition that must hold for
 ot(appliesWhen, 'rdfs:domain', 'RecoveryStrategy').
 ot(appliesWhen, 'rdfs:range', 'RecoveryCondition').
 ot(appliesWhen, type, 'owl:ObjectProperty').
+ot(argumentRoles, comment, "On an action class: the role of each object argument, in order, separated by spaces (put_in: \"object receptacle\"); as many roles as ot:arity.").
+ot(argumentRoles, type, 'owl:AnnotationProperty').
 ot(arity, comment, "On an action class: how many object arguments the action takes (put_in(O, R) takes 2).").
 ot(arity, type, 'owl:AnnotationProperty').
 ot(canBePlacedIn, comment, "On a pickupable object class: a receptacle class its objects may be put in or on (AI2-THOR's default compatible receptacles, from the PlacementRestrictions of its SimObjType.cs). A subclass of a listed receptacle counts as listed, and a class inherits its superclasses' lists. A class that lists none, itself or through a superclass (a lab's own class, say), has no restriction and may be put in or on any receptacle.").
