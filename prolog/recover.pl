@@ -163,13 +163,15 @@ handle_op(sounds, _, _{sounds:L}) :-
     findall(_{name:S, category:Cat, comment:Cm},
             ( sound_class(S), sound_category(S, Cat), ( comment(S, Cm) -> true ; Cm = "" ) ), L0),
     sort(name, @<, L0, L).
-handle_op(vocabulary, _, _{actions:As, relations:Rs, states:Ss, object_classes:Cs, sounds:Snds,
-                    human_classes:Hs, failure_classes:Fs}) :-
-    findall(_{name:N, arity:A}, action_name(N, A), As),
-    Rs = [inside, on_top_of, above, under, left_of, right_of, near, blocking],
-    Ss = [open, closed, toggled_on, toggled_off, dirty, clean, broken, sliced, cooked,
-          filled_with_water, filled_with_coffee, filled_with_wine, empty, hot, cold],
+handle_op(vocabulary, _, _{actions:As, relations:Rs, states:Ss, reserved_ids:Ids,
+                           object_classes:Cs, not_pickupable:NPs, sounds:Snds,
+                           human_classes:Hs, failure_classes:Fs}) :-
+    findall(_{name:N, arity:A, roles:Roles}, ( action_name(N, A), action_roles(N, A, Roles) ), As),
+    findall(R, relation_name(R), Rs0), sort(Rs0, Rs),
+    findall(S, state_name(S), Ss0), sort(Ss0, Ss),
+    findall(I, reserved_id(I), Ids),
     findall(C, ( subclass_of(C, 'PhysicalObject') ), Cs0), sort(Cs0, Cs),
+    include(not_pickupable, Cs, NPs),
     findall(S, sound_class(S), Snds0), sort(Snds0, Snds),
     findall(H, ( subclass_of(H, 'Human') ), Hs0), sort(Hs0, Hs),
     findall(F, failure_class(F), Fs0), sort(Fs0, Fs).
@@ -324,9 +326,43 @@ sound_in(R, Snd) :-
     ( get_dict(sound, R, V), txt(V, Snd0), Snd0 \== '' -> Snd = Snd0 ; Snd = none ).
 recover_flag(R, Rec) :- ( get_dict(recover, R, false) -> Rec = false ; Rec = true ).
 
+		 /*******************************
+		 *          VOCABULARY          *
+		 *******************************/
+
+%! reserved_id(?Id) is nondet.
+%  Ids the contract gives a meaning without a class (`nothing`, `robot_gripper`)
+%  and the rules' own "no object" (`none`): never object ids.  The one list;
+%  the `vocabulary` request returns it to Python.
 reserved_id(nothing).
 reserved_id(robot_gripper).
 reserved_id(none).
+
+%! relation_name(?Name) is nondet.
+%  A relation of scene-graph triples: the ot:relationName of an OntoThor
+%  spatial relation (a lab's extra Turtle file may add one).
+relation_name(N) :- ontology:ot(_, relationName, S), atom_string(N, S).
+
+%! state_name(?Name) is nondet.
+%  An object state observations may report: the ot:stateName of an OntoThor
+%  state individual.
+state_name(N) :- ontology:ot(_, stateName, S), atom_string(N, S).
+
+%! action_roles(+Name, +Arity, -Roles) is det.
+%  The role of each argument of action Name (ot:argumentRoles of its OntoThor
+%  class, "object receptacle"); `object` for each when the ontology says none.
+action_roles(N, A, Roles) :-
+    (   action_class(N, C), ontology:ot(C, argumentRoles, S),
+        split_string(S, " ", " ", Parts0), exclude(==(""), Parts0, Roles),
+        length(Roles, A)
+    ->  true
+    ;   length(Roles, A), maplist(=("object"), Roles)
+    ).
+
+%! not_pickupable(+Class) is semidet.
+%  The ontology gives Class physical properties, and Pickupable is not one of
+%  them: an object of Class in the gripper is an impossible scene.
+not_pickupable(C) :- class_property(C, _), \+ class_property(C, 'Pickupable').
 
 %! txt(+JsonString, -Atom) is semidet.
 %  Client text (a JSON string) as an atom; JSON literals are not text.

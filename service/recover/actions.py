@@ -23,20 +23,13 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-#: The 11 actions of DESIGN.md §4 with the role of each argument (REFLECT's primitives).
-ACTIONS: dict[str, tuple[str, ...]] = {
-    "navigate_to_obj": ("object",),
-    "pick_up": ("object",),
-    "put_in": ("object", "receptacle"),
-    "put_on": ("object", "receptacle"),
-    "open_obj": ("object",),
-    "close_obj": ("object",),
-    "toggle_on": ("object",),
-    "toggle_off": ("object",),
-    "slice_obj": ("object",),
-    "crack_obj": ("object",),
-    "pour": ("object", "target"),
-}
+from recover.vocabulary import Vocabulary, ontology_vocabulary
+
+#: The actions of DESIGN.md §4 with the role of each argument (REFLECT's primitives), as
+#: OntoThor names them (``ot:actionName``, ``ot:argumentRoles``; see :mod:`recover.vocabulary`).
+#: The service parses with the knowledge base's vocabulary instead (``vocabulary=``), which
+#: also holds the actions of a lab's extra Turtle files.
+ACTIONS: dict[str, tuple[str, ...]] = dict(ontology_vocabulary().action_roles)
 
 ACTION_NAMES: tuple[str, ...] = tuple(ACTIONS)
 
@@ -97,23 +90,23 @@ def _check_id(value: object, *, where: str, max_id_len: int) -> str:
     return value
 
 
-def _check_name(name: object, *, max_id_len: int) -> str:
+def _check_name(name: object, *, max_id_len: int, actions: Mapping[str, tuple[str, ...]]) -> str:
     if not isinstance(name, str) or not name:
         raise ActionError(
             "the action name must be a non-empty string",
-            details={"accepted": list(ACTION_NAMES)},
+            details={"accepted": list(actions)},
         )
-    if name not in ACTIONS:
+    if name not in actions:
         shown = name if len(name) <= max_id_len else name[:max_id_len] + "…"
         raise ActionError(
             f"unknown action {shown!r}",
-            details={"action": shown, "accepted": list(ACTION_NAMES)},
+            details={"action": shown, "accepted": list(actions)},
         )
     return name
 
 
-def _check_arity(name: str, args: tuple[str, ...]) -> None:
-    roles = ACTIONS[name]
+def _check_arity(name: str, args: tuple[str, ...], actions: Mapping[str, tuple[str, ...]]) -> None:
+    roles = actions[name]
     if len(args) != len(roles):
         raise ActionError(
             f"{name} takes {len(roles)} argument(s) ({', '.join(roles)}), got {len(args)}",
@@ -121,20 +114,20 @@ def _check_arity(name: str, args: tuple[str, ...]) -> None:
         )
 
 
-def _parse_string(text: str, *, max_id_len: int) -> Action:
+def _parse_string(text: str, *, max_id_len: int, actions: Mapping[str, tuple[str, ...]]) -> Action:
     match = _CALL.match(text)
     if match is None:
         bare = _BARE.match(text)
         if bare is not None:
-            name = _check_name(bare.group(1), max_id_len=max_id_len)
-            _check_arity(name, ())
+            name = _check_name(bare.group(1), max_id_len=max_id_len, actions=actions)
+            _check_arity(name, (), actions)
         shown = text if len(text) <= 80 else text[:80] + "…"
         raise ActionError(
             f"cannot parse action {shown!r}: expected 'name(arg, ...)', e.g. "
             "'put_in(mug_1, coffeemachine_1)', or {\"name\": ..., \"args\": [...]}",
-            details={"accepted": list(ACTION_NAMES)},
+            details={"accepted": list(actions)},
         )
-    name = _check_name(match.group(1), max_id_len=max_id_len)
+    name = _check_name(match.group(1), max_id_len=max_id_len, actions=actions)
     inner = match.group(2)
     if any(ch in "()" for ch in inner):
         raise ActionError(
@@ -147,22 +140,26 @@ def _parse_string(text: str, *, max_id_len: int) -> Action:
         _check_id(a.strip(), where=f"argument {i + 1} of {name}", max_id_len=max_id_len)
         for i, a in enumerate(raw_args)
     )
-    _check_arity(name, args)
+    _check_arity(name, args, actions)
     return Action(name, args)
 
 
-def parse_action(value: object, *, max_id_len: int = DEFAULT_MAX_ID_LEN) -> Action:
+def parse_action(value: object, *, max_id_len: int = DEFAULT_MAX_ID_LEN,
+                 vocabulary: Vocabulary | None = None) -> Action:
     """Turn a string, a ``{"name", "args"}`` mapping or an :class:`Action` into an Action.
 
     Raises :class:`ActionError` with a message naming the problem (unknown action, wrong
     number of arguments, an id that is empty, too long or not a string) and, for unknown
     names, the list of accepted actions. A mapping may carry a ``text`` key (the display
     form the service returns); it is ignored, so a returned action can be posted back.
+    ``vocabulary`` is the knowledge base's (the service passes it); without it the actions
+    of the compiled OntoThor are accepted (:data:`ACTIONS`).
     """
+    actions = vocabulary.action_roles if vocabulary is not None else ACTIONS
     if isinstance(value, Action):
         value = value.to_dict()
     if isinstance(value, str):
-        return _parse_string(value, max_id_len=max_id_len)
+        return _parse_string(value, max_id_len=max_id_len, actions=actions)
     if isinstance(value, Mapping):
         unknown = set(value) - {"name", "args", "text"}
         if unknown:
@@ -170,7 +167,7 @@ def parse_action(value: object, *, max_id_len: int = DEFAULT_MAX_ID_LEN) -> Acti
                 f"unexpected key(s) in action: {', '.join(sorted(map(str, unknown)))}",
                 details={"accepted_keys": ["name", "args"]},
             )
-        name = _check_name(value.get("name"), max_id_len=max_id_len)
+        name = _check_name(value.get("name"), max_id_len=max_id_len, actions=actions)
         raw = value.get("args", [])
         if not isinstance(raw, list | tuple):
             raise ActionError(
@@ -180,23 +177,24 @@ def parse_action(value: object, *, max_id_len: int = DEFAULT_MAX_ID_LEN) -> Acti
             _check_id(a, where=f"argument {i + 1} of {name}", max_id_len=max_id_len)
             for i, a in enumerate(raw)
         )
-        _check_arity(name, args)
+        _check_arity(name, args, actions)
         return Action(name, args)
     raise ActionError(
         "an action is a string like 'pick_up(mug_1)' or an object "
         '{"name": "pick_up", "args": ["mug_1"]}',
-        details={"got": type(value).__name__, "accepted": list(ACTION_NAMES)},
+        details={"got": type(value).__name__, "accepted": list(actions)},
     )
 
 
 def parse_plan(
-    values: Iterable[object], *, max_id_len: int = DEFAULT_MAX_ID_LEN
+    values: Iterable[object], *, max_id_len: int = DEFAULT_MAX_ID_LEN,
+    vocabulary: Vocabulary | None = None,
 ) -> list[Action]:
     """Parse every action of a plan; an error names the (0-based) index of the bad step."""
     plan: list[Action] = []
     for index, value in enumerate(values):
         try:
-            plan.append(parse_action(value, max_id_len=max_id_len))
+            plan.append(parse_action(value, max_id_len=max_id_len, vocabulary=vocabulary))
         except ActionError as exc:
             raise ActionError(
                 f"plan step {index}: {exc.message}", details={"index": index, **exc.details}
@@ -228,7 +226,9 @@ def _json_quote(text: str) -> str:
     return json.dumps(text, ensure_ascii=False)
 
 
-def action_view(action: Action | Mapping[str, Any]) -> dict[str, Any]:
+def action_view(action: Action | Mapping[str, Any],
+                vocabulary: Vocabulary | None = None) -> dict[str, Any]:
     """What the API returns for an action: ``{"name", "args", "text"}``."""
-    act = action if isinstance(action, Action) else parse_action(action, max_id_len=10**6)
+    act = action if isinstance(action, Action) else parse_action(
+        action, max_id_len=10**6, vocabulary=vocabulary)
     return {"name": act.name, "args": list(act.args), "text": format_action(act)}

@@ -202,11 +202,25 @@ test(sounds_lists_the_concrete_sounds) :-
 test(vocabulary_lists_actions_relations_states_and_classes) :-
     api(_{op:"vocabulary"}, R),
     length(R.actions, 11),
-    R.relations == ["inside", "on_top_of", "above", "under", "left_of", "right_of", "near", "blocking"],
+    msort(R.relations, Rs),
+    Rs == ["above", "blocking", "inside", "left_of", "near", "on_top_of", "right_of", "under"],
+    length(R.states, 15),
+    msort(R.reserved_ids, Ids), Ids == ["none", "nothing", "robot_gripper"],
+    forall(member(A, R.actions), length(A.roles, A.arity)),
     memberchk("filled_with_coffee", R.states),
     memberchk("StoveBurner", R.object_classes),
     memberchk("Vegan", R.human_classes),
     memberchk("BrokenObjectHazardFailure", R.failure_classes).
+
+test(vocabulary_names_come_from_the_ontology_facts) :-
+    api(_{op:"vocabulary"}, R),
+    findall(N, ( ontothor:ot(_, relationName, N) ), Rs0), msort(Rs0, Rs),
+    msort(R.relations, Rs),
+    findall(N, ( ontothor:ot(_, stateName, N) ), Ss0), msort(Ss0, Ss),
+    msort(R.states, Ss),
+    forall(member(A, R.actions), ( atom_string(N, A.name), action_class(N, _) )),
+    memberchk("CounterTop", R.not_pickupable),
+    \+ memberchk("Mug", R.not_pickupable).
 
 test(delete_session_forgets_it) :-
     mug_scene("x1", "Mug", "ct", O1), new_session(S, O1),

@@ -1,0 +1,168 @@
+"""One vocabulary: the action, state and relation names and the reserved ids, read once.
+
+The names live in OntoThor (``ot:actionName`` with ``ot:arity`` and ``ot:argumentRoles``,
+``ot:stateName``, ``ot:relationName``) and nowhere else. Two ways to read them, one object:
+
+* :meth:`Vocabulary.from_kb` — what the service uses: the knowledge base's ``vocabulary``
+  query (``prolog/recover.pl``), which derives the names from the compiled ontology the
+  engine loaded (OntoThor plus a lab's extra Turtle files), plus the object, human and sound
+  classes validation needs. Read once at start-up and handed to validation, action parsing,
+  scene-graph parsing and LLM grounding.
+* :func:`ontology_vocabulary` — for pure helpers that run before (or without) a knowledge
+  base, e.g. ``recover.actions.parse_action`` in a client: the same names read straight from
+  a compiled ontology file (``prolog/generated/ontothor.pl`` by default; it is plain
+  ``ot(Subject, Predicate, Object).`` facts, so no Prolog is needed to read it).
+
+The reserved ids (``nothing``, ``robot_gripper``, ``none``) are part of the contract, not of
+the ontology's classes; the knowledge base owns them (``reserved_id/1``) and returns them,
+and :data:`RESERVED_IDS` here is checked against it by ``tests/test_vocabulary_contract.py``.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["ActionSpec", "Vocabulary", "ontology_vocabulary", "read_compiled",
+           "GRIPPER", "NOTHING", "NONE", "SPECIAL_IDS", "RESERVED_IDS"]
+
+#: The robot's gripper: ``[X, inside, robot_gripper]`` says the robot holds X.
+GRIPPER = "robot_gripper"
+#: The placeholder of an empty gripper: ``[nothing, inside, robot_gripper]``.
+NOTHING = "nothing"
+#: The knowledge base's own "no object" inside its rules.
+NONE = "none"
+#: Ids the contract gives a meaning without a class (DESIGN.md §4).
+SPECIAL_IDS = frozenset({NOTHING, GRIPPER})
+#: Ids refused as object ids and action arguments (the KB's ``reserved_id/1``).
+RESERVED_IDS = SPECIAL_IDS | {NONE}
+
+
+@dataclass(frozen=True, slots=True)
+class ActionSpec:
+    """One action of the vocabulary: its name and the role of each argument, in order."""
+
+    name: str
+    roles: tuple[str, ...]
+
+    @property
+    def arity(self) -> int:
+        return len(self.roles)
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """The accepted names. Empty ``classes``/``sounds``/``humans`` mean "not known here"
+    (a vocabulary read from a file has no KB to ask) and accept any name."""
+
+    actions: tuple[ActionSpec, ...]
+    relations: frozenset[str]
+    states: frozenset[str]
+    reserved_ids: frozenset[str] = RESERVED_IDS
+    classes: frozenset[str] = field(default_factory=frozenset)
+    sounds: frozenset[str] = field(default_factory=frozenset)
+    humans: frozenset[str] = field(default_factory=frozenset)
+    #: Classes the ontology says cannot be picked up (no ``Pickupable`` property): one of
+    #: them in the gripper is an impossible scene. Empty when unknown.
+    not_pickupable: frozenset[str] = field(default_factory=frozenset)
+
+    @functools.cached_property
+    def action_roles(self) -> dict[str, tuple[str, ...]]:
+        """Action name → argument roles, in the vocabulary's order."""
+        return {a.name: a.roles for a in self.actions}
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.actions)
+
+    @classmethod
+    def from_kb(cls, vocabulary: Mapping[str, Any], sounds: Iterable[Mapping[str, Any]] = (),
+                class_info: Callable[[str], Any] | None = None) -> Vocabulary:
+        """Build from ``kb.vocabulary()`` (the keys ``recover.pl`` returns: ``actions``
+        with ``name``/``arity``/``roles``, ``relations``, ``states``, ``reserved_ids``,
+        ``object_classes``, ``human_classes``, ``sounds``, ``not_pickupable``).
+
+        ``sounds`` (``kb.sounds()``) and ``class_info`` are accepted for callers written
+        before the KB returned everything; the KB's own lists win.
+        """
+        actions = tuple(_action_spec(a) for a in vocabulary.get("actions") or ())
+        sound_names = list(vocabulary.get("sounds") or ()) or [
+            str(s["name"]) for s in sounds if isinstance(s, Mapping) and "name" in s]
+        return cls(
+            actions=actions,
+            relations=frozenset(map(str, vocabulary.get("relations") or ())),
+            states=frozenset(map(str, vocabulary.get("states") or ())),
+            reserved_ids=frozenset(map(str, vocabulary.get("reserved_ids") or RESERVED_IDS)),
+            classes=frozenset(map(str, vocabulary.get("object_classes") or ())),
+            sounds=frozenset(map(str, sound_names)),
+            humans=frozenset(map(str, vocabulary.get("human_classes") or ())),
+            not_pickupable=frozenset(map(str, vocabulary.get("not_pickupable") or ())),
+        )
+
+
+def _action_spec(entry: Mapping[str, Any]) -> ActionSpec:
+    name, arity = str(entry["name"]), int(entry["arity"])
+    roles = tuple(str(r) for r in entry.get("roles") or ())
+    if len(roles) != arity:  # an action the ontology gives no roles: say "object" for each
+        roles = ("object",) * arity
+    return ActionSpec(name, roles)
+
+
+# ------------------------------------------------------------------ the compiled ontology
+_FACT = re.compile(
+    r"^ot\((?P<s>'(?:[^'\\]|\\.)*'|[a-z][A-Za-z0-9_]*), "
+    r"(?P<p>actionName|arity|argumentRoles|stateName|relationName), "
+    r"(?P<o>\"(?:[^\"\\]|\\.)*\"|-?\d+)\)\.$", re.MULTILINE)
+
+
+def _unquote(text: str) -> str:
+    if text[:1] in "'\"":
+        return text[1:-1].replace("\\'", "'").replace('\\"', '"').replace("\\\\", "\\")
+    return text
+
+
+def read_compiled(path: Path) -> Vocabulary:
+    """The action, state and relation names of one compiled ontology file.
+
+    Actions of arity 0 (``observe``: the action of an observation event) are not actions a
+    plan may name, so they are left out, as the knowledge base's ``action_name/2`` does.
+    """
+    by_subject: dict[str, dict[str, str]] = {}
+    for m in _FACT.finditer(path.read_text(encoding="utf-8")):
+        by_subject.setdefault(_unquote(m["s"]), {})[m["p"]] = _unquote(m["o"])
+    actions, states, relations = [], set(), set()
+    for props in by_subject.values():
+        if "stateName" in props:
+            states.add(props["stateName"])
+        if "relationName" in props:
+            relations.add(props["relationName"])
+        if "actionName" in props and int(props.get("arity", "0")) > 0:
+            arity = int(props["arity"])
+            roles = tuple(props.get("argumentRoles", "").split())
+            actions.append(ActionSpec(props["actionName"],
+                                      roles if len(roles) == arity else ("object",) * arity))
+    actions.sort(key=lambda a: a.name)
+    return Vocabulary(actions=tuple(actions), relations=frozenset(relations),
+                      states=frozenset(states))
+
+
+def _default_compiled() -> Path:
+    from recover.bridge import PROLOG_DIR
+
+    return Path(PROLOG_DIR) / "generated" / "ontothor.pl"
+
+
+@functools.lru_cache(maxsize=8)
+def ontology_vocabulary(path: Path | None = None) -> Vocabulary:
+    """The vocabulary of the compiled ontology file ``path`` (OntoThor's by default), read
+    once per process and file."""
+    return read_compiled(path or _default_compiled())
+
+
+def names(actions: Sequence[ActionSpec]) -> list[str]:
+    """The names of ``actions``, in order (for error details)."""
+    return [a.name for a in actions]
