@@ -45,6 +45,8 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from recover.vocabulary import GRIPPER, NOTHING
+
 __all__ = [
     "BULKY_TYPES",
     "CONTAINER_TYPES",
@@ -55,9 +57,6 @@ __all__ = [
     "observation_from_thor",
     "object_states",
 ]
-
-GRIPPER = "robot_gripper"
-NOTHING = "nothing"
 
 #: Receptacles whose contents are ``inside`` them.
 CONTAINER_TYPES = frozenset({
@@ -94,45 +93,40 @@ class TooManyTriples(ValueError):
     thousands of objects piled together has up to n² ``near`` pairs)."""
 
 
-_STATE_ORDER = ("open", "closed", "toggled_on", "toggled_off", "dirty", "clean", "empty",
-                "filled_with_water", "filled_with_coffee", "filled_with_wine", "broken",
-                "sliced", "cooked", "hot", "cold")
-
-
 def object_states(obj: Mapping[str, Any], *, toggled: bool | None = None) -> list[str]:
-    """The state words of one metadata object, in a fixed order.
+    """The state words of one metadata object, in a fixed order (openness, toggle,
+    cleanliness, fill, then broken, sliced, cooked, temperature: the order they are read).
 
     ``toggled`` overrides the toggled state of an object that is not toggleable itself but
     is switched by another (a stove burner and its knob).
     """
-    s: set[str] = set()
+    s: list[str] = []
     if obj.get("openable"):
-        s.add("open" if obj.get("isOpen") else "closed")
+        s.append("open" if obj.get("isOpen") else "closed")
     if obj.get("toggleable"):
-        s.add("toggled_on" if obj.get("isToggled") else "toggled_off")
+        s.append("toggled_on" if obj.get("isToggled") else "toggled_off")
     elif toggled is not None:
-        s.add("toggled_on" if toggled else "toggled_off")
+        s.append("toggled_on" if toggled else "toggled_off")
     if obj.get("dirtyable"):
-        s.add("dirty" if obj.get("isDirty") else "clean")
+        s.append("dirty" if obj.get("isDirty") else "clean")
     if obj.get("canFillWithLiquid"):
         liquid = obj.get("fillLiquid")
         if obj.get("isFilledWithLiquid"):
-            s.add(f"filled_with_{str(liquid).lower()}" if liquid else "filled_with_water")
+            s.append(f"filled_with_{str(liquid).lower()}" if liquid else "filled_with_water")
         else:
-            s.add("empty")
+            s.append("empty")
     if obj.get("isBroken"):
-        s.add("broken")
+        s.append("broken")
     if obj.get("isSliced"):
-        s.add("sliced")
+        s.append("sliced")
     if obj.get("isCooked"):
-        s.add("cooked")
+        s.append("cooked")
     temp = obj.get("ObjectTemperature")
     if temp == "Hot":
-        s.add("hot")
+        s.append("hot")
     elif temp == "Cold":
-        s.add("cold")
-    rank = {w: i for i, w in enumerate(_STATE_ORDER)}
-    return sorted(s, key=lambda w: (rank.get(w, len(rank)), w))
+        s.append("cold")
+    return s
 
 
 def _vec(d: Any) -> tuple[float, float, float] | None:

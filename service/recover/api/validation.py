@@ -11,19 +11,16 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from recover.actions import ACTION_NAMES, Action, ActionError, parse_action
+from recover.actions import Action, ActionError, parse_action
 from recover.api.errors import InvalidInput, LimitExceeded, NotImplementedFeature, UnknownVocabulary
 from recover.settings import Settings
+from recover.vocabulary import GRIPPER, NONE, NOTHING, Vocabulary
 
-#: Ids the contract gives a meaning without a class (DESIGN.md §4).
-SPECIAL_IDS = frozenset({"nothing", "robot_gripper"})
-#: Ids the knowledge base keeps for itself (``none`` marks "no object" inside its rules):
-#: refused here, before the session is touched, as object ids and action arguments.
-RESERVED_IDS = SPECIAL_IDS | {"none"}
+__all__ = ["Checker", "Vocabulary", "unknown", "MAX_GOAL_LEN"]
+
 #: Relations that place an object (its support): at most one per object.
 SUPPORT_RELATIONS = frozenset({"inside", "on_top_of"})
 #: State words that cannot hold together (any two of one group contradict each other).
@@ -37,14 +34,6 @@ EXCLUSIVE_STATES: tuple[frozenset[str], ...] = (
 #: The largest magnitude accepted for a number in AI2-THOR metadata (metres, degrees,
 #: kilograms: a kitchen needs far less). Larger values overflow the geometry (1e200² is inf).
 MAX_THOR_NUMBER = 1e9
-DEFAULT_RELATIONS = (
-    "inside", "on_top_of", "above", "under", "left_of", "right_of", "near", "blocking",
-)
-DEFAULT_STATES = (
-    "open", "closed", "toggled_on", "toggled_off", "dirty", "clean", "broken", "sliced",
-    "cooked", "filled_with_water", "filled_with_coffee", "filled_with_wine", "empty", "hot",
-    "cold",
-)
 #: How a lab makes the service accept an object class OntoThor does not have.
 ADD_CLASS_HINT = (
     "Object classes are OntoThor's (all 125 AI2-THOR object types and their categories); to add "
@@ -56,76 +45,6 @@ ADD_CLASS_HINT = (
 #: AI2-THOR metadata is a few levels deep; anything deeper is an attack or a mistake.
 MAX_THOR_DEPTH = 32
 MAX_GOAL_LEN = 10_000
-
-
-def _names(value: Any) -> list[str]:
-    """Accept the vocabulary as a list of names or of dicts with a name/id/class key."""
-    out: list[str] = []
-    if isinstance(value, Mapping):
-        value = list(value)
-    for item in value or ():
-        if isinstance(item, str):
-            out.append(item)
-        elif isinstance(item, Mapping):
-            for key in ("name", "id", "class", "label"):
-                if isinstance(item.get(key), str):
-                    out.append(item[key])
-                    break
-    return out
-
-
-@dataclass(frozen=True)
-class Vocabulary:
-    """The accepted names, read once from the knowledge base at start-up."""
-
-    relations: frozenset[str]
-    states: frozenset[str]
-    classes: frozenset[str]
-    sounds: frozenset[str]
-    humans: frozenset[str] = field(default_factory=frozenset)
-    actions: frozenset[str] = field(default_factory=lambda: frozenset(ACTION_NAMES))
-    #: Classes the ontology says cannot be picked up (no ``Pickupable`` property): one of
-    #: them in the gripper is an impossible scene. Empty when unknown.
-    not_pickupable: frozenset[str] = field(default_factory=frozenset)
-
-    @classmethod
-    def from_kb(cls, vocabulary: Mapping[str, Any], sounds: Any,
-                class_info: Callable[[str], Any] | None = None) -> Vocabulary:
-        """Build from ``kb.vocabulary()`` and ``kb.sounds()`` (tolerant about their shape);
-        ``class_info`` (``kb.class_info``) tells which classes are pickupable."""
-
-        def pick(*keys: str) -> list[str]:
-            for key in keys:
-                if key in vocabulary:
-                    return _names(vocabulary[key])
-            return []
-
-        relations = pick("relations", "spatial_relations") or list(DEFAULT_RELATIONS)
-        states = pick("states", "object_states") or list(DEFAULT_STATES)
-        classes = pick("classes", "object_classes", "objects")
-        humans = pick("humans", "human_classes", "diets")
-        raw_sounds = sounds.get("sounds", sounds) if isinstance(sounds, Mapping) else sounds
-        sound_names = _names(raw_sounds)
-        if not sound_names:
-            sound_names = pick("sounds")
-        fixed: set[str] = set()
-        if class_info is not None:
-            for name in classes:
-                try:
-                    info = class_info(name)
-                except Exception:  # a class the KB cannot describe is simply not judged
-                    continue
-                props = (info or {}).get("properties") if isinstance(info, Mapping) else None
-                if isinstance(props, list) and props and "Pickupable" not in props:
-                    fixed.add(name)
-        return cls(
-            relations=frozenset(relations),
-            states=frozenset(states),
-            classes=frozenset(classes),
-            sounds=frozenset(sound_names),
-            humans=frozenset(humans),
-            not_pickupable=frozenset(fixed),
-        )
 
 
 def _suggest(value: str, accepted: Iterable[str]) -> list[str]:
@@ -216,7 +135,7 @@ class Checker:
         if hasattr(value, "model_dump"):  # the dict form arrives as an ActionIn model
             value = value.model_dump(exclude_none=True)
         try:
-            act = parse_action(value, max_id_len=self.settings.max_id_len)
+            act = parse_action(value, max_id_len=self.settings.max_id_len, vocabulary=self.vocab)
         except ActionError as exc:
             details = {"field": where, **exc.details}
             if "accepted" in details:
@@ -224,11 +143,11 @@ class Checker:
             raise InvalidInput(f"{where}: {exc.message}", details=details) from None
         for i, arg in enumerate(act.args):
             self.text(arg, where=f"{where}.args.{i}")
-            if arg in RESERVED_IDS:
+            if arg in self.vocab.reserved_ids:
                 raise InvalidInput(
                     f"{where}.args.{i}: {arg!r} is not an object the robot can act on "
-                    f"({', '.join(sorted(RESERVED_IDS))} are reserved ids)",
-                    details={"field": f"{where}.args.{i}", "reserved": sorted(RESERVED_IDS)},
+                    f"({', '.join(sorted(self.vocab.reserved_ids))} are reserved ids)",
+                    details={"field": f"{where}.args.{i}", "reserved": sorted(self.vocab.reserved_ids)},
                 )
         return act
 
@@ -285,11 +204,11 @@ class Checker:
             if not isinstance(oid, str) or not isinstance(cls, str) or not isinstance(states, list):
                 raise InvalidInput(f"{at}: malformed object", details={"field": at})
             self.ident(oid, where=f"{at}.id")
-            if oid in RESERVED_IDS:
+            if oid in self.vocab.reserved_ids:
                 raise InvalidInput(
                     f"{at}.id: {oid!r} is a reserved id, not an object "
-                    f"({', '.join(sorted(RESERVED_IDS))} are reserved)",
-                    details={"field": f"{at}.id", "reserved": sorted(RESERVED_IDS)},
+                    f"({', '.join(sorted(self.vocab.reserved_ids))} are reserved)",
+                    details={"field": f"{at}.id", "reserved": sorted(self.vocab.reserved_ids)},
                 )
             if oid in seen:
                 raise InvalidInput(
@@ -314,8 +233,8 @@ class Checker:
         triples = self.triples(triples_in, where=where_triples)  # type: ignore[arg-type]
         classes = {o["id"]: o["class"] for o in objects}
         self._possible_scene(triples, classes, where=where_triples)
-        if not any(p == "inside" and o == "robot_gripper" for _, p, o in triples):
-            triples.append(["nothing", "inside", "robot_gripper"])
+        if not any(p == "inside" and o == GRIPPER for _, p, o in triples):
+            triples.append([NOTHING, "inside", GRIPPER])
         return {"objects": objects, "triples": triples}
 
     def _possible_scene(self, triples: list[list[str]], classes: Mapping[str, str], *,
@@ -333,13 +252,13 @@ class Checker:
         held: list[tuple[str, int]] = []
         for i, (s, p, o) in enumerate(triples):
             at = f"{where}.{i}"
-            gripper_fact = p == "inside" and o == "robot_gripper"
-            if "none" in (s, o):
+            gripper_fact = p == "inside" and o == GRIPPER
+            if NONE in (s, o):
                 raise _impossible(at, "'none' is a reserved id, not an object", [s, p, o])
-            if s == "robot_gripper" or (o == "robot_gripper" and not gripper_fact):
+            if s == GRIPPER or (o == GRIPPER and not gripper_fact):
                 raise _impossible(at, "the gripper holds things ('X inside robot_gripper') "
                                   "and is related to nothing else", [s, p, o])
-            if "nothing" in (s, o) and not (s == "nothing" and gripper_fact):
+            if NOTHING in (s, o) and not (s == NOTHING and gripper_fact):
                 raise _impossible(at, "'nothing' only says the gripper is empty "
                                   "(['nothing', 'inside', 'robot_gripper'])", [s, p, o])
             if s == o:
@@ -347,7 +266,7 @@ class Checker:
                                   [s, p, o])
             if gripper_fact and s not in {h for h, _ in held}:
                 held.append((s, i))
-            if p in SUPPORT_RELATIONS and s != "nothing":
+            if p in SUPPORT_RELATIONS and s != NOTHING:
                 supports.setdefault(s, [])
                 if o not in [x for x, _ in supports[s]]:
                     supports[s].append((o, i))
@@ -378,7 +297,7 @@ class Checker:
                     f"{where}.{i2}", f"{s_!r} is in two places at once ({_place(inner[0])} in "
                     f"{where}.{inner[1]}, and {_place(o2)})", [s_, "inside", o2])
             support[s_] = inner
-        real = [(h, i) for h, i in held if h != "nothing"]
+        real = [(h, i) for h, i in held if h != NOTHING]
         if len(real) > 1:
             names = ", ".join(repr(h) for h, _ in real)
             raise _impossible(f"{where}.{real[1][1]}", f"the gripper holds one object, not "
@@ -457,14 +376,14 @@ class Checker:
             raise LimitExceeded(f"{where}.states has too many objects", details={"field": where})
         for oid, sts in success.states.items():
             self.ident(oid, where=f"{where}.states")
-            if oid in RESERVED_IDS:
+            if oid in self.vocab.reserved_ids:
                 raise InvalidInput(f"{where}.states: {oid!r} is a reserved id, not an object",
                                    details={"field": f"{where}.states",
-                                            "reserved": sorted(RESERVED_IDS)})
+                                            "reserved": sorted(self.vocab.reserved_ids)})
             states[oid] = [self.state(s, where=f"{where}.states.{_clip(oid, 40)}") for s in sts]
         triples = self.triples(success.triples, where=f"{where}.triples")
         for i, t in enumerate(triples):
-            if "none" in (t[0], t[2]):  # ('nothing' inside the gripper is a fine goal)
+            if NONE in (t[0], t[2]):  # ('nothing' inside the gripper is a fine goal)
                 raise InvalidInput(f"{where}.triples.{i}: 'none' is a reserved id, not an object",
                                    details={"field": f"{where}.triples.{i}"})
         return {"states": states, "triples": triples}
@@ -476,10 +395,10 @@ class Checker:
         seen: set[str] = set()
         for i, h in enumerate(humans):
             self.ident(h.id, where=f"{where}.{i}.id")
-            if h.id in RESERVED_IDS:
+            if h.id in self.vocab.reserved_ids:
                 raise InvalidInput(f"{where}.{i}.id: {h.id!r} is a reserved id, not a person",
                                    details={"field": f"{where}.{i}.id",
-                                            "reserved": sorted(RESERVED_IDS)})
+                                            "reserved": sorted(self.vocab.reserved_ids)})
             if h.id in seen:
                 raise InvalidInput(f"{where}.{i}.id: duplicate human id", details={"field": where})
             seen.add(h.id)
@@ -499,7 +418,7 @@ def _impossible(at: str, why: str, triple: list[str]) -> InvalidInput:
 
 
 def _place(parent: str) -> str:
-    return "in the gripper" if parent == "robot_gripper" else f"on or in {parent!r}"
+    return "in the gripper" if parent == GRIPPER else f"on or in {parent!r}"
 
 
 def _exclusive_states(states: Sequence[str], *, where: str) -> None:

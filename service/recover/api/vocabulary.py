@@ -1,8 +1,9 @@
 """``GET /v1/ontology/actions``, ``/states`` and ``/relations``: the vocabulary in words.
 
 A robot developer who writes a plan or an observation needs to know which names the
-service accepts and what they mean. The *names* come from the knowledge base
-(``kb.vocabulary()``: exactly what the validator accepts, DESIGN.md §4). The *meaning*
+service accepts and what they mean. The *names* are the service's one
+:class:`~recover.vocabulary.Vocabulary`, read from the knowledge base at start-up: exactly
+what the validator accepts, DESIGN.md §4. The *meaning*
 comes from OntoThor, the Turtle files, read with rdflib: each action class carries
 ``ot:actionName`` and an ``rdfs:comment``, each state individual ``ot:stateName`` and its
 group class (``OpennessState``, ``FillState``, …), each relation ``ot:relationName``. A
@@ -30,6 +31,7 @@ from rdflib.namespace import RDF, RDFS
 
 from recover.api.deps import ServiceDep, require_api_key
 from recover.api.routers import errors
+from recover.vocabulary import Vocabulary
 
 OT = Namespace("http://recover.dev/ontothor#")
 
@@ -213,9 +215,10 @@ def describe_relations(g: Graph, accepted: Sequence[str]) -> list[dict[str, Any]
             for n in accepted]
 
 
-def _vocab(request: Request, service: Any) -> tuple[Graph, Mapping[str, Any]]:
-    vocab = service._kb("vocabulary", service.kb.vocabulary)
-    return _graph(ontology_files(request.app.state.settings)), vocab
+def _vocab(request: Request, service: Any) -> tuple[Graph, Vocabulary]:
+    """The Turtle graph (for the words) and the service's one vocabulary (for the names),
+    read from the knowledge base at start-up."""
+    return _graph(ontology_files(request.app.state.settings)), service.vocab
 
 
 # ------------------------------------------------------------------------------ routes
@@ -223,18 +226,19 @@ def _vocab(request: Request, service: Any) -> tuple[Graph, Mapping[str, Any]]:
             summary="The actions a plan may use, with preconditions and effects in words")
 def actions(request: Request, service: ServiceDep) -> dict[str, Any]:
     g, vocab = _vocab(request, service)
-    return {"actions": describe_actions(g, vocab.get("actions") or [])}
+    return {"actions": describe_actions(
+        g, [{"name": a.name, "arity": a.arity} for a in vocab.actions])}
 
 
 @router.get("/states", response_model=StatesOut, operation_id="list_states",
             summary="The object states an observation may report")
 def states(request: Request, service: ServiceDep) -> dict[str, Any]:
     g, vocab = _vocab(request, service)
-    return {"states": describe_states(g, vocab.get("states") or [])}
+    return {"states": describe_states(g, sorted(vocab.states))}
 
 
 @router.get("/relations", response_model=RelationsOut, operation_id="list_relations",
             summary="The spatial relations of scene-graph triples")
 def relations(request: Request, service: ServiceDep) -> dict[str, Any]:
     g, vocab = _vocab(request, service)
-    return {"relations": describe_relations(g, vocab.get("relations") or [])}
+    return {"relations": describe_relations(g, sorted(vocab.relations))}

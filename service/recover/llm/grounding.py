@@ -37,6 +37,7 @@ process, so the next recovery in the same scene encodes only the LLM's lines. Mi
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import threading
@@ -46,6 +47,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 from recover.actions import ACTIONS, Action, ActionError, format_action, parse_action
+from recover.vocabulary import SPECIAL_IDS, Vocabulary
 
 from .client import LLMExtraMissing
 
@@ -288,7 +290,7 @@ def learn_capabilities(actions: Iterable[Any],
 def scene_action_pool(objects: Iterable[str],
                       capabilities: Mapping[str, set[str]]) -> list[Action]:
     """Every action the objects afford: navigation to any, manipulation by capability."""
-    objs = [o for o in dict.fromkeys(objects) if o not in ("nothing", "robot_gripper")]
+    objs = [o for o in dict.fromkeys(objects) if o not in SPECIAL_IDS]
 
     def has(obj: str, capability: str) -> bool:
         return capability in capabilities.get(obj, set())
@@ -314,9 +316,16 @@ _ENUM = re.compile(
     r"^\s*(?:(?:step|action)\s*\d+\s*[:.)\-]?|\(?\d+\s*[.):\-]|\d+\s+(?=[A-Za-z])|[-*•>]+)\s*",
     re.IGNORECASE,
 )
-_CALL_ANYWHERE = re.compile(
-    r"\b(" + "|".join(sorted(map(re.escape, ACTIONS), key=len, reverse=True)) + r")\s*\(([^()]*)\)"
-)
+@functools.lru_cache(maxsize=8)
+def _call_anywhere(action_names: tuple[str, ...]) -> re.Pattern[str]:
+    """``name(args)`` anywhere in a line, for the vocabulary's action names (longest first,
+    so ``put_in`` is not read as a shorter name)."""
+    return re.compile(
+        r"\b(" + "|".join(sorted(map(re.escape, action_names), key=len, reverse=True))
+        + r")\s*\(([^()]*)\)")
+
+
+_CALL_ANYWHERE = _call_anywhere(tuple(ACTIONS))
 _FENCE = re.compile(r"^\s*```")
 
 
@@ -408,6 +417,7 @@ class Grounder:
         threshold: float = DEFAULT_THRESHOLD,
         unknown_verb_threshold: float = UNKNOWN_VERB_THRESHOLD,
         embedder: Embedder | None = None,
+        vocabulary: Vocabulary | None = None,
     ) -> None:
         if not 0.0 <= threshold <= 1.0:
             raise ValueError("the grounding threshold is a cosine similarity in [0, 1]")
@@ -415,11 +425,15 @@ class Grounder:
         self.unknown_verb_threshold = max(threshold, unknown_verb_threshold)
         self._classes = dict(classes or {})
         self._embedder = embedder
+        # the service's vocabulary (a lab's actions too); else the compiled OntoThor's
+        self._vocab = vocabulary
+        self._call = (_call_anywhere(vocabulary.action_names) if vocabulary is not None
+                      else _CALL_ANYWHERE)
         actions: list[Action] = []
         seen: set[Action] = set()
         for item in admissible:
             try:
-                act = parse_action(item)
+                act = parse_action(item, vocabulary=vocabulary)
             except ActionError:
                 continue  # an admissible list we cannot read is the KB's bug, not the LLM's
             if act not in seen:
@@ -502,7 +516,7 @@ class Grounder:
         return result
 
     def _exact(self, line: str) -> list[GroundedStep] | None:
-        calls = list(_CALL_ANYWHERE.finditer(line))
+        calls = list(self._call.finditer(line))
         if not calls:
             return None
         out: list[GroundedStep] = []
@@ -510,7 +524,8 @@ class Grounder:
             raw_args = [a.strip().strip("'\"`") for a in m.group(2).split(",")] if m.group(2).strip() else []
             text = m.group(0) if len(calls) > 1 else line
             try:
-                act = parse_action({"name": m.group(1), "args": raw_args})
+                act = parse_action({"name": m.group(1), "args": raw_args},
+                                   vocabulary=self._vocab)
             except ActionError as exc:
                 out.append(GroundedStep(text, None, 0.0, "rejected", exc.message, False))
                 continue
