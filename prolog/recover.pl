@@ -163,12 +163,14 @@ handle_op(sounds, _, _{sounds:L}) :-
     findall(_{name:S, category:Cat, comment:Cm},
             ( sound_class(S), sound_category(S, Cat), ( comment(S, Cm) -> true ; Cm = "" ) ), L0),
     sort(name, @<, L0, L).
-handle_op(vocabulary, _, _{actions:As, relations:Rs, states:Ss, reserved_ids:Ids,
+handle_op(vocabulary, _, _{actions:As, relations:Rs, states:Ss, state_groups:Gs, reserved_ids:Ids,
                            object_classes:Cs, not_pickupable:NPs, sounds:Snds,
                            human_classes:Hs, failure_classes:Fs}) :-
     findall(_{name:N, arity:A, roles:Roles}, ( action_name(N, A), action_roles(N, A, Roles) ), As),
     findall(R, relation_name(R), Rs0), sort(Rs0, Rs),
     findall(S, state_name(S), Ss0), sort(Ss0, Ss),
+    ( setof(G-Gss, setof(GS, state_group(GS, G), Gss), GPs) -> true ; GPs = [] ),
+    findall(_{group:G, states:Gss}, member(G-Gss, GPs), Gs),
     findall(I, reserved_id(I), Ids),
     findall(C, ( subclass_of(C, 'PhysicalObject') ), Cs0), sort(Cs0, Cs),
     include(not_pickupable, Cs, NPs),
@@ -347,6 +349,14 @@ relation_name(N) :- ontology:ot(_, relationName, S), atom_string(N, S).
 %  An object state observations may report: the ot:stateName of an OntoThor
 %  state individual.
 state_name(N) :- ontology:ot(_, stateName, S), atom_string(N, S).
+
+%! state_group(?Name, ?Group) is nondet.
+%  State Name belongs to the OntoThor state group Group (the class below
+%  ot:State of its individual: OpennessState, FillState, ...).
+state_group(N, G) :-
+    ontology:ot(I, stateName, S), ontology:ot(I, type, G),
+    G \== 'State', subclass_of(G, 'State'),
+    atom_string(N, S).
 
 %! action_roles(+Name, +Arity, -Roles) is det.
 %  The role of each argument of action Name (ot:argumentRoles of its OntoThor

@@ -103,6 +103,29 @@ def test_kb_file_loader_and_parser_know_the_same_names(kb_vocabulary: dict[str, 
     assert {"actions", "relations", "states", "reserved_ids", "object_classes",
             "human_classes", "sounds", "not_pickupable"} <= set(kb_vocabulary)
     assert "CounterTop" in kb.not_pickupable and "Mug" not in kb.not_pickupable
+    # state groups: the same from both readers; the exclusive ones are what DESIGN.md says
+    assert kb.state_groups == onto.state_groups
+    assert set(kb.exclusive_states) == set(onto.exclusive_states) == {
+        frozenset({"open", "closed"}), frozenset({"toggled_on", "toggled_off"}),
+        frozenset({"dirty", "clean"}), frozenset({"hot", "cold"}),
+        frozenset({"empty", "filled_with_water", "filled_with_coffee", "filled_with_wine"})}
+
+
+def test_not_pickupable_is_what_class_info_says() -> None:
+    """The KB's not_pickupable list is the per-class rule the service used to apply itself
+    (a class with properties, none of them Pickupable), with one request instead of one per
+    class."""
+    kb = KnowledgeBase.start()
+    try:
+        vocab = kb.vocabulary()
+        expected = set()
+        for name in vocab["object_classes"]:
+            props = kb.class_info(name).get("properties") or []
+            if props and "Pickupable" not in props:
+                expected.add(name)
+    finally:
+        kb.close()
+    assert set(vocab["not_pickupable"]) == expected and len(expected) > 20
 
 
 def test_the_kitchen_agrees_with_the_kb_but_for_the_named_differences(

@@ -188,7 +188,11 @@ class KnowledgeBase:
         return list(self.bridge.call("sounds")["sounds"])
 
     def vocabulary(self) -> dict[str, Any]:
-        """Accepted actions, relations, states, object/human/failure classes and sounds."""
+        """The names the service accepts, derived by ``recover.pl`` from the loaded ontology:
+        ``actions`` (``name``, ``arity``, ``roles``), ``relations``, ``states``,
+        ``state_groups`` (``group``, ``states``), ``reserved_ids``, ``object_classes``,
+        ``not_pickupable``, ``human_classes``, ``sounds`` and ``failure_classes``.
+        Read once at start-up into a :class:`recover.vocabulary.Vocabulary`."""
         return self.bridge.call("vocabulary")
 
 

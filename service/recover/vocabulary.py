@@ -40,6 +40,10 @@ NONE = "none"
 SPECIAL_IDS = frozenset({NOTHING, GRIPPER})
 #: Ids refused as object ids and action arguments (the KB's ``reserved_id/1``).
 RESERVED_IDS = SPECIAL_IDS | {NONE}
+#: State groups whose states add up instead of excluding each other: an object can be
+#: broken, sliced and cooked at once. In every other OntoThor group (openness, toggle,
+#: cleanliness, fill, temperature, and a lab's own) any two states contradict each other.
+ACCUMULATING_STATE_GROUPS = frozenset({"TransformationState"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,6 +73,14 @@ class Vocabulary:
     #: Classes the ontology says cannot be picked up (no ``Pickupable`` property): one of
     #: them in the gripper is an impossible scene. Empty when unknown.
     not_pickupable: frozenset[str] = field(default_factory=frozenset)
+    #: State group (``OpennessState``, ...) → its states, from the ontology.
+    state_groups: Mapping[str, frozenset[str]] = field(default_factory=dict)
+
+    @functools.cached_property
+    def exclusive_states(self) -> tuple[frozenset[str], ...]:
+        """The groups of states no object can report two of (open and closed, ...)."""
+        return tuple(states for group, states in sorted(self.state_groups.items())
+                     if group not in ACCUMULATING_STATE_GROUPS and len(states) > 1)
 
     @functools.cached_property
     def action_roles(self) -> dict[str, tuple[str, ...]]:
@@ -101,6 +113,8 @@ class Vocabulary:
             sounds=frozenset(map(str, sound_names)),
             humans=frozenset(map(str, vocabulary.get("human_classes") or ())),
             not_pickupable=frozenset(map(str, vocabulary.get("not_pickupable") or ())),
+            state_groups={str(g["group"]): frozenset(map(str, g["states"]))
+                          for g in vocabulary.get("state_groups") or ()},
         )
 
 
@@ -115,8 +129,9 @@ def _action_spec(entry: Mapping[str, Any]) -> ActionSpec:
 # ------------------------------------------------------------------ the compiled ontology
 _FACT = re.compile(
     r"^ot\((?P<s>'(?:[^'\\]|\\.)*'|[a-z][A-Za-z0-9_]*), "
-    r"(?P<p>actionName|arity|argumentRoles|stateName|relationName), "
-    r"(?P<o>\"(?:[^\"\\]|\\.)*\"|-?\d+)\)\.$", re.MULTILINE)
+    r"(?P<p>actionName|arity|argumentRoles|stateName|relationName|type), "
+    r"(?P<o>\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|[a-z][A-Za-z0-9_]*|-?\d+)\)\.$",
+    re.MULTILINE)
 
 
 def _unquote(text: str) -> str:
@@ -132,12 +147,22 @@ def read_compiled(path: Path) -> Vocabulary:
     plan may name, so they are left out, as the knowledge base's ``action_name/2`` does.
     """
     by_subject: dict[str, dict[str, str]] = {}
+    types: dict[str, set[str]] = {}
     for m in _FACT.finditer(path.read_text(encoding="utf-8")):
-        by_subject.setdefault(_unquote(m["s"]), {})[m["p"]] = _unquote(m["o"])
+        subject, value = _unquote(m["s"]), _unquote(m["o"])
+        if m["p"] == "type":
+            types.setdefault(subject, set()).add(value)
+        else:
+            by_subject.setdefault(subject, {})[m["p"]] = value
     actions, states, relations = [], set(), set()
-    for props in by_subject.values():
+    groups: dict[str, set[str]] = {}
+    for subject, props in by_subject.items():
         if "stateName" in props:
             states.add(props["stateName"])
+            # its group: the class it is an individual of (OntoThor's are all below ot:State)
+            for group in types.get(subject, ()):
+                if group != "State" and ":" not in group:
+                    groups.setdefault(group, set()).add(props["stateName"])
         if "relationName" in props:
             relations.add(props["relationName"])
         if "actionName" in props and int(props.get("arity", "0")) > 0:
@@ -147,7 +172,8 @@ def read_compiled(path: Path) -> Vocabulary:
                                       roles if len(roles) == arity else ("object",) * arity))
     actions.sort(key=lambda a: a.name)
     return Vocabulary(actions=tuple(actions), relations=frozenset(relations),
-                      states=frozenset(states))
+                      states=frozenset(states),
+                      state_groups={g: frozenset(s) for g, s in groups.items()})
 
 
 def _default_compiled() -> Path:

@@ -23,6 +23,9 @@ ot:WetnessState a owl:Class ;
 ot:Wet a ot:WetnessState ; ot:stateName "wet" ;
     rdfs:comment "The object is wet (it was just washed)." .
 
+ot:FilledWithMilk a ot:FillState ; ot:stateName "filled_with_milk" ;
+    rdfs:comment "The fillable object holds milk (a lab's fill state)." .
+
 ot:Beside a ot:SpatialRelation ; ot:relationName "beside" ;
     rdfs:comment "The subject stands beside the object, touching it (a lab's relation)." .
 """
@@ -68,6 +71,19 @@ def test_the_labs_state_and_relation_pass_validation(lab: httpx.Client) -> None:
     bad = lab.post("/v1/sessions", json={"task": task, "observation": _scene([], "besides")})
     assert bad.status_code == 422, bad.text
     assert "beside" in bad.json()["error"]["details"]["did_you_mean"]
+
+
+def test_a_labs_fill_state_excludes_the_other_fill_states(lab: httpx.Client) -> None:
+    """The state groups come from the ontology too: milk is a FillState, so a mug cannot be
+    empty and full of milk at once."""
+    task = {"name": "mug", "plan": ["navigate_to_obj(mug_1)"]}
+    scene = _scene([], "near")
+    scene["objects"][0]["states"] = ["clean", "filled_with_milk"]
+    assert lab.post("/v1/sessions", json={"task": task, "observation": scene}).status_code == 201
+    scene["objects"][0]["states"] = ["clean", "empty", "filled_with_milk"]
+    r = lab.post("/v1/sessions", json={"task": task, "observation": scene})
+    assert r.status_code == 422, r.text
+    assert r.json()["error"]["details"]["states"] == ["empty", "filled_with_milk"]
 
 
 def test_without_the_lab_file_the_names_are_refused(client: Any) -> None:

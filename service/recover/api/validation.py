@@ -23,14 +23,6 @@ __all__ = ["Checker", "Vocabulary", "unknown", "MAX_GOAL_LEN"]
 
 #: Relations that place an object (its support): at most one per object.
 SUPPORT_RELATIONS = frozenset({"inside", "on_top_of"})
-#: State words that cannot hold together (any two of one group contradict each other).
-EXCLUSIVE_STATES: tuple[frozenset[str], ...] = (
-    frozenset({"open", "closed"}),
-    frozenset({"toggled_on", "toggled_off"}),
-    frozenset({"dirty", "clean"}),
-    frozenset({"hot", "cold"}),
-    frozenset({"empty", "filled_with_water", "filled_with_coffee", "filled_with_wine"}),
-)
 #: The largest magnitude accepted for a number in AI2-THOR metadata (metres, degrees,
 #: kilograms: a kitchen needs far less). Larger values overflow the geometry (1e200² is inf).
 MAX_THOR_NUMBER = 1e9
@@ -222,7 +214,7 @@ class Checker:
                     raise InvalidInput(f"{at}.states.{j}: not a string", details={"field": at})
                 if st not in clean_states:
                     clean_states.append(self.state(st, where=f"{at}.states.{j}"))
-            _exclusive_states(clean_states, where=f"{at}.states")
+            _exclusive_states(clean_states, self.vocab.exclusive_states, where=f"{at}.states")
             objects.append({"id": oid, "class": cls, "states": clean_states})
         for i, t in enumerate(triples_in):
             if len(t) != 3 or not all(isinstance(x, str) for x in t):
@@ -421,9 +413,11 @@ def _place(parent: str) -> str:
     return "in the gripper" if parent == GRIPPER else f"on or in {parent!r}"
 
 
-def _exclusive_states(states: Sequence[str], *, where: str) -> None:
-    """An object cannot be open and closed (or dirty and clean, ...) at once."""
-    for group in EXCLUSIVE_STATES:
+def _exclusive_states(states: Sequence[str], exclusive: Iterable[frozenset[str]], *,
+                      where: str) -> None:
+    """An object cannot be open and closed (or dirty and clean, ...) at once: any two states
+    of one of the ontology's exclusive groups (``Vocabulary.exclusive_states``)."""
+    for group in exclusive:
         both = [s for s in states if s in group]
         if len(both) > 1:
             raise InvalidInput(

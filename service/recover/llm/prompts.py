@@ -68,6 +68,9 @@ _PRIMITIVES = {
     "pour": "pour(object, target) — pour the liquid of the held object into the target",
 }
 
+#: The actions in the order the prompts list them (the vocabulary's own order is alphabetical).
+_PROMPT_ORDER = [n for n in _PRIMITIVES if n in ACTIONS]
+
 _FORMAT_RULES = (
     "Rules for your answer:\n"
     "- Write the complete plan from the current state until the success condition holds: "
@@ -195,7 +198,7 @@ def describe_action_menu(pool: Sequence[Any], executable_now: Sequence[Any] = ()
             if act.args[1] not in seconds[act.name]:
                 seconds[act.name].append(act.args[1])
     lines = []
-    for name in ACTIONS:
+    for name in _PROMPT_ORDER:
         if name not in firsts:
             continue
         xs = ", ".join(firsts[name])
@@ -345,7 +348,7 @@ def baseline_replanner_messages(
         f"Failure: {failure_explanation or 'the last step did not achieve its goal.'}\n\n"
         f"Current scene graph:\n{scene_graph_text(observation)}\n\n"
         f"Available objects: {objects}\n"
-        f"Available actions:\n" + "\n".join(_PRIMITIVES[n] for n in ACTIONS) + "\n\n"
+        f"Available actions:\n" + "\n".join(_PRIMITIVES[n] for n in _PROMPT_ORDER) + "\n\n"
         "The robot has one gripper and can hold only one object at a time.\n"
         "Write a corrected plan that completes the task from the current state. One action "
         "per line in the syntax name(arg1, arg2) using the available objects, nothing else.\n"
