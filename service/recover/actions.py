@@ -23,12 +23,12 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from recover.vocabulary import Vocabulary, ontology_vocabulary
+from recover.vocabulary import Vocabulary, current_vocabulary, ontology_vocabulary
 
 #: The actions of DESIGN.md §4 with the role of each argument (REFLECT's primitives), as
 #: OntoThor names them (``ot:actionName``, ``ot:argumentRoles``; see :mod:`recover.vocabulary`).
-#: The service parses with the knowledge base's vocabulary instead (``vocabulary=``), which
-#: also holds the actions of a lab's extra Turtle files.
+#: The service parses with the knowledge base's vocabulary instead (installed at start-up,
+#: or passed as ``vocabulary=``), which also holds the actions of a lab's extra Turtle files.
 ACTIONS: dict[str, tuple[str, ...]] = dict(ontology_vocabulary().action_roles)
 
 ACTION_NAMES: tuple[str, ...] = tuple(ACTIONS)
@@ -152,10 +152,11 @@ def parse_action(value: object, *, max_id_len: int = DEFAULT_MAX_ID_LEN,
     number of arguments, an id that is empty, too long or not a string) and, for unknown
     names, the list of accepted actions. A mapping may carry a ``text`` key (the display
     form the service returns); it is ignored, so a returned action can be posted back.
-    ``vocabulary`` is the knowledge base's (the service passes it); without it the actions
-    of the compiled OntoThor are accepted (:data:`ACTIONS`).
+    ``vocabulary`` is the knowledge base's; without it the vocabulary in force is used
+    (:func:`recover.vocabulary.current_vocabulary`: the service's once it started, else the
+    compiled OntoThor's, :data:`ACTIONS`).
     """
-    actions = vocabulary.action_roles if vocabulary is not None else ACTIONS
+    actions = (vocabulary or current_vocabulary()).action_roles
     if isinstance(value, Action):
         value = value.to_dict()
     if isinstance(value, str):

@@ -8,6 +8,10 @@ The names live in OntoThor (``ot:actionName`` with ``ot:arity`` and ``ot:argumen
   engine loaded (OntoThor plus a lab's extra Turtle files), plus the object, human and sound
   classes validation needs. Read once at start-up and handed to validation, action parsing,
   scene-graph parsing and LLM grounding.
+* :func:`install_vocabulary` makes the service's vocabulary the process's: a process holds
+  one Prolog engine with one ontology, so every parse in it (the service's own plan
+  rewriting, the recovery orchestrator, explanations) accepts what the KB accepts, a lab's
+  actions included, without each caller passing it along. :func:`current_vocabulary` is it.
 * :func:`ontology_vocabulary` — for pure helpers that run before (or without) a knowledge
   base, e.g. ``recover.actions.parse_action`` in a client: the same names read straight from
   a compiled ontology file (``prolog/generated/ontothor.pl`` by default; it is plain
@@ -28,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["ActionSpec", "Vocabulary", "ontology_vocabulary", "read_compiled",
+           "install_vocabulary", "current_vocabulary",
            "GRIPPER", "NOTHING", "NONE", "SPECIAL_IDS", "RESERVED_IDS"]
 
 #: The robot's gripper: ``[X, inside, robot_gripper]`` says the robot holds X.
@@ -187,6 +192,22 @@ def ontology_vocabulary(path: Path | None = None) -> Vocabulary:
     """The vocabulary of the compiled ontology file ``path`` (OntoThor's by default), read
     once per process and file."""
     return read_compiled(path or _default_compiled())
+
+
+_installed: Vocabulary | None = None
+
+
+def install_vocabulary(vocabulary: Vocabulary) -> Vocabulary:
+    """Make ``vocabulary`` (the knowledge base's, read at start-up) the one
+    :func:`current_vocabulary` returns in this process; returns it."""
+    global _installed
+    _installed = vocabulary
+    return vocabulary
+
+
+def current_vocabulary() -> Vocabulary:
+    """The vocabulary in force: the service's once it started, else the compiled OntoThor's."""
+    return _installed if _installed is not None else ontology_vocabulary()
 
 
 def names(actions: Sequence[ActionSpec]) -> list[str]:

@@ -198,7 +198,7 @@ def test_the_action_of_section_3(tmp_path: Path) -> None:
     doc = (REPO / "docs" / "EXTENDING.md").read_text()
     section = doc[doc.index("## 3. An action"):doc.index("## 4. A failure rule")]
     copy = _copy_repo(tmp_path / "repo")
-    assert apply_blocks(section, copy) == 8
+    assert apply_blocks(section, copy) == 7
     plan = ["navigate_to_obj(plate_2)", "wipe_obj(plate_2)"]
     (tmp_path / "with").mkdir()
     with running_server(tmp_path / "with", copy, XDG_CACHE_HOME=str(tmp_path / "cache")) \

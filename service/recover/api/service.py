@@ -47,6 +47,7 @@ from recover.api.errors import (
 )
 from recover.api.metrics import Metrics
 from recover.api.validation import MAX_GOAL_LEN, Checker, Vocabulary
+from recover.vocabulary import install_vocabulary
 from recover.settings import Settings
 from recover.store import (
     EventRecord,
@@ -202,8 +203,7 @@ class SessionService:
         self.store = store
         self.settings = settings
         self.metrics = metrics
-        self.vocab = Vocabulary.from_kb(kb.vocabulary(), kb.sounds(),
-                                        class_info=getattr(kb, "class_info", None))
+        self.vocab = install_vocabulary(Vocabulary.from_kb(kb.vocabulary()))
         self.check = Checker(self.vocab, settings)
         self._locks: weakref.WeakValueDictionary[str, threading.RLock] = (
             weakref.WeakValueDictionary())

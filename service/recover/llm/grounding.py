@@ -46,8 +46,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
-from recover.actions import ACTIONS, Action, ActionError, format_action, parse_action
-from recover.vocabulary import SPECIAL_IDS, Vocabulary
+from recover.actions import Action, ActionError, format_action, parse_action
+from recover.vocabulary import SPECIAL_IDS, Vocabulary, current_vocabulary
 
 from .client import LLMExtraMissing
 
@@ -325,7 +325,6 @@ def _call_anywhere(action_names: tuple[str, ...]) -> re.Pattern[str]:
         + r")\s*\(([^()]*)\)")
 
 
-_CALL_ANYWHERE = _call_anywhere(tuple(ACTIONS))
 _FENCE = re.compile(r"^\s*```")
 
 
@@ -425,15 +424,14 @@ class Grounder:
         self.unknown_verb_threshold = max(threshold, unknown_verb_threshold)
         self._classes = dict(classes or {})
         self._embedder = embedder
-        # the service's vocabulary (a lab's actions too); else the compiled OntoThor's
-        self._vocab = vocabulary
-        self._call = (_call_anywhere(vocabulary.action_names) if vocabulary is not None
-                      else _CALL_ANYWHERE)
+        # the service's vocabulary (a lab's actions too); by default the one in force
+        self._vocab = vocabulary or current_vocabulary()
+        self._call = _call_anywhere(self._vocab.action_names)
         actions: list[Action] = []
         seen: set[Action] = set()
         for item in admissible:
             try:
-                act = parse_action(item, vocabulary=vocabulary)
+                act = parse_action(item, vocabulary=self._vocab)
             except ActionError:
                 continue  # an admissible list we cannot read is the KB's bug, not the LLM's
             if act not in seen:
