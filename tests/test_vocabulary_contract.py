@@ -94,7 +94,7 @@ def test_kb_file_loader_and_parser_know_the_same_names(kb_vocabulary: dict[str, 
     onto = ontology_vocabulary()
     assert {(a.name, a.roles) for a in kb.actions} == {(a.name, a.roles) for a in onto.actions}
     assert kb.relations == onto.relations and kb.states == onto.states
-    assert dict(ACTIONS) == kb.action_roles
+    assert list(ACTIONS.items()) == list(kb.action_roles.items())  # same order too
     assert kb.reserved_ids == RESERVED_IDS
     assert len(kb.actions) == 11 and len(kb.states) == 15 and len(kb.relations) == 8
     assert kb.action_roles["put_in"] == ("object", "receptacle")

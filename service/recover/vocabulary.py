@@ -106,7 +106,9 @@ class Vocabulary:
         ``sounds`` (``kb.sounds()``) and ``class_info`` are accepted for callers written
         before the KB returned everything; the KB's own lists win.
         """
-        actions = tuple(_action_spec(a) for a in vocabulary.get("actions") or ())
+        # by name, as the file loader has them (one order wherever a list is shown)
+        actions = tuple(sorted((_action_spec(a) for a in vocabulary.get("actions") or ()),
+                               key=lambda a: a.name))
         sound_names = list(vocabulary.get("sounds") or ()) or [
             str(s["name"]) for s in sounds if isinstance(s, Mapping) and "name" in s]
         return cls(
