@@ -166,3 +166,46 @@ def test_a_vocabulary_passed_to_the_parser_is_the_one_it_uses() -> None:
     assert parse_action("wipe_obj(table_1)", vocabulary=lab).args == ("table_1",)
     with pytest.raises(ValueError, match="unknown action"):
         parse_action("wipe_obj(table_1)")
+
+
+def test_the_tables_of_words_cover_exactly_the_vocabulary() -> None:
+    """English per action (grounding, prompts, the /v1/ontology/actions sentences) is words,
+    not vocabulary, but a table that misses an action or names a gone one is drift."""
+    from recover.api.vocabulary import ACTION_WORDS
+    from recover.llm import grounding, prompts
+
+    names = set(ontology_vocabulary().action_names)
+    assert set(grounding._TEMPLATES) == names
+    assert set(grounding._ACTION_CAPABILITIES) == names
+    assert set(prompts._PRIMITIVES) == names and set(prompts._PROMPT_ORDER) == names
+    assert set(ACTION_WORDS) == names
+    assert {a for acts in grounding._VERBS.values() for a in acts} <= names
+
+
+def test_read_compiled_reads_the_facts_it_needs(tmp_path: Any) -> None:
+    """The file loader on a small compiled ontology: names, arity 0 left out, roles
+    defaulting to "object" when the ontology gives none, groups from the individuals' class."""
+    from recover.vocabulary import read_compiled
+
+    f = tmp_path / "onto.pl"
+    f.write_text("\n".join([
+        ":- module(ontothor, [ot/3]).",
+        "ot('Beside', relationName, \"beside\").",
+        "ot('Look', actionName, \"look\").",
+        "ot('Look', arity, 0).",
+        "ot('Wet', stateName, \"wet\").",
+        "ot('Wet', type, 'WetnessState').",
+        "ot('Wet', type, 'owl:NamedIndividual').",
+        "ot('Dry', stateName, \"dry\").",
+        "ot('Dry', type, 'WetnessState').",
+        "ot('WipeObj', actionName, \"wipe_obj\").",
+        "ot('WipeObj', arity, 1).",
+        "ot('Stack', actionName, \"stack\").",
+        "ot('Stack', arity, 2).",
+        "ot('Stack', argumentRoles, \"object base\").",
+    ]) + "\n", encoding="utf-8")
+    v = read_compiled(f)
+    assert v.relations == {"beside"} and v.states == {"wet", "dry"}
+    assert v.action_roles == {"stack": ("object", "base"), "wipe_obj": ("object",)}
+    assert dict(v.state_groups) == {"WetnessState": frozenset({"wet", "dry"})}
+    assert v.exclusive_states == (frozenset({"wet", "dry"}),)
