@@ -209,8 +209,11 @@ put_bindings(New, Out0, Out) :-
     dict_pairs(D, bindings, Ps),
     Out = Out0.put(bindings, D).
 
+%! sound_category(+Sound, -Category) is det.
+%  The category of a sound: the direct subclass of ot:Sound above it
+%  (AppliancesSound, DroppingSound, ...), or 'Sound' itself.
 sound_category(S, Cat) :-
-    member(Cat, ['AppliancesSound', 'DroppingSound', 'ObjectInteractionSound']),
+    direct_superclass(Cat, 'Sound'),
     subclass_of(S, Cat), !.
 sound_category(_, 'Sound').
 
