@@ -209,3 +209,19 @@ def test_read_compiled_reads_the_facts_it_needs(tmp_path: Any) -> None:
     assert v.action_roles == {"stack": ("object", "base"), "wipe_obj": ("object",)}
     assert dict(v.state_groups) == {"WetnessState": frozenset({"wet", "dry"})}
     assert v.exclusive_states == (frozenset({"wet", "dry"}),)
+
+
+def test_the_scene_graph_reports_only_vocabulary_states() -> None:
+    """recover.scene_graph turns AI2-THOR flags into state words: every word it can write is
+    one the vocabulary accepts, and it can write every one of them."""
+    from recover.scene_graph import object_states
+
+    flags = ("openable", "isOpen", "toggleable", "isToggled", "dirtyable", "isDirty",
+             "canFillWithLiquid", "isFilledWithLiquid", "isBroken", "isSliced", "isCooked")
+    seen: set[str] = set()
+    for values in itertools.product((False, True), repeat=len(flags)):
+        base = dict(zip(flags, values))
+        for liquid, temp in itertools.product((None, "Water", "Coffee", "Wine"),
+                                              (None, "Hot", "Cold", "RoomTemp")):
+            seen |= set(object_states({**base, "fillLiquid": liquid, "ObjectTemperature": temp}))
+    assert seen == set(ontology_vocabulary().states)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -97,31 +97,25 @@ class Vocabulary:
         return tuple(a.name for a in self.actions)
 
     @classmethod
-    def from_kb(cls, vocabulary: Mapping[str, Any], sounds: Iterable[Mapping[str, Any]] = (),
-                class_info: Callable[[str], Any] | None = None) -> Vocabulary:
-        """Build from ``kb.vocabulary()`` (the keys ``recover.pl`` returns: ``actions``
-        with ``name``/``arity``/``roles``, ``relations``, ``states``, ``reserved_ids``,
-        ``object_classes``, ``human_classes``, ``sounds``, ``not_pickupable``).
-
-        ``sounds`` (``kb.sounds()``) and ``class_info`` are accepted for callers written
-        before the KB returned everything; the KB's own lists win.
-        """
+    def from_kb(cls, vocabulary: Mapping[str, Any]) -> Vocabulary:
+        """Build from ``kb.vocabulary()``: exactly the keys ``recover.pl`` returns
+        (``actions`` with ``name``/``arity``/``roles``, ``relations``, ``states``,
+        ``state_groups``, ``reserved_ids``, ``object_classes``, ``human_classes``,
+        ``sounds``, ``not_pickupable``)."""
         # by name, as the file loader has them (one order wherever a list is shown)
-        actions = tuple(sorted((_action_spec(a) for a in vocabulary.get("actions") or ()),
+        actions = tuple(sorted((_action_spec(a) for a in vocabulary["actions"]),
                                key=lambda a: a.name))
-        sound_names = list(vocabulary.get("sounds") or ()) or [
-            str(s["name"]) for s in sounds if isinstance(s, Mapping) and "name" in s]
         return cls(
             actions=actions,
-            relations=frozenset(map(str, vocabulary.get("relations") or ())),
-            states=frozenset(map(str, vocabulary.get("states") or ())),
-            reserved_ids=frozenset(map(str, vocabulary.get("reserved_ids") or RESERVED_IDS)),
-            classes=frozenset(map(str, vocabulary.get("object_classes") or ())),
-            sounds=frozenset(map(str, sound_names)),
-            humans=frozenset(map(str, vocabulary.get("human_classes") or ())),
-            not_pickupable=frozenset(map(str, vocabulary.get("not_pickupable") or ())),
+            relations=frozenset(map(str, vocabulary["relations"])),
+            states=frozenset(map(str, vocabulary["states"])),
+            reserved_ids=frozenset(map(str, vocabulary["reserved_ids"])),
+            classes=frozenset(map(str, vocabulary["object_classes"])),
+            sounds=frozenset(map(str, vocabulary["sounds"])),
+            humans=frozenset(map(str, vocabulary["human_classes"])),
+            not_pickupable=frozenset(map(str, vocabulary["not_pickupable"])),
             state_groups={str(g["group"]): frozenset(map(str, g["states"]))
-                          for g in vocabulary.get("state_groups") or ()},
+                          for g in vocabulary["state_groups"]},
         )
 
 
