@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -205,7 +205,3 @@ def current_vocabulary() -> Vocabulary:
     """The vocabulary in force: the service's once it started, else the compiled OntoThor's."""
     return _installed if _installed is not None else ontology_vocabulary()
 
-
-def names(actions: Sequence[ActionSpec]) -> list[str]:
-    """The names of ``actions``, in order (for error details)."""
-    return [a.name for a in actions]
