@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from . import resources
 from .actions import Action as ParsedAction
 from .actions import parse_action
-from .bridge import PROLOG_DIR, PrologBridge
+from .bridge import PrologBridge
 
 __all__ = [
     "KnowledgeBase",
@@ -41,8 +42,8 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-ONTOLOGY_DIR = PROLOG_DIR.parent / "ontology_ttl"
-COMPILED_ONTOLOGY = PROLOG_DIR / "generated" / "ontothor.pl"
+ONTOLOGY_DIR = resources.ontology_ttl_dir()
+COMPILED_ONTOLOGY = resources.compiled_ontology()
 
 #: An action as the knowledge base takes it: ``{"name": "put_in", "args": ["mug_1", "sink_1"]}``
 #: (or a parsed :class:`recover.actions.Action`).
@@ -203,9 +204,13 @@ class KnowledgeBase:
             log.info("ontology: OntoThor + %d extra file(s) compiled to %s", len(extra), out)
             ontology_dir = out.parent
         elif ontology_dir is None and compile_if_stale:
-            from .compiler import ensure_compiled
+            from .compiler import current_ontology
 
-            ensure_compiled(ONTOLOGY_DIR, COMPILED_ONTOLOGY)
+            # From a wheel a stale shipped file is recompiled into the user's cache, never
+            # inside site-packages; Prolog then loads that one.
+            out = current_ontology(ONTOLOGY_DIR, COMPILED_ONTOLOGY)
+            if out != COMPILED_ONTOLOGY:
+                ontology_dir = out.parent
         limit = time_limit_s or float(getattr(settings, "prolog_time_limit_s", 10.0) or 10.0)
         chosen = backend or str(getattr(settings, "prolog_bridge", "auto") or "auto")
         bridge = PrologBridge(backend=chosen, time_limit_s=limit, ontology_dir=ontology_dir)  # type: ignore[arg-type]
@@ -319,7 +324,11 @@ class KnowledgeBase:
         return list(self.bridge.call("sounds")["sounds"])
 
     def vocabulary(self) -> dict[str, Any]:
-        """Accepted actions, relations, states, object/human/failure classes and sounds."""
+        """The names the service accepts, derived by ``recover.pl`` from the loaded ontology:
+        ``actions`` (``name``, ``arity``, ``roles``), ``relations``, ``states``,
+        ``state_groups`` (``group``, ``states``), ``reserved_ids``, ``object_classes``,
+        ``not_pickupable``, ``human_classes``, ``sounds`` and ``failure_classes``.
+        Read once at start-up into a :class:`recover.vocabulary.Vocabulary`."""
         return self.bridge.call("vocabulary")
 
 

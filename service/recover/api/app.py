@@ -11,6 +11,7 @@ playground works with no internet access; the validator badge, which would call 
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -31,7 +32,7 @@ from recover.api.routers import health, ontology, sessions, steps
 from recover.sessions.service import SessionService
 from recover.api.version import VERSION
 from recover.settings import Settings, get_settings
-from recover.store import DatabaseUnusable, SQLiteStore, Store
+from recover.store import DatabaseUnusable, Store, open_store
 
 log = logging.getLogger("recover.api")
 
@@ -105,7 +106,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     store: Store | None = None
     try:
         try:
-            store = await run_in_threadpool(SQLiteStore, settings.db)
+            store = await run_in_threadpool(open_store, settings.db)
         except DatabaseUnusable as exc:
             log.critical("%s", exc)
             raise
@@ -127,18 +128,28 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
 def check_database(settings: Settings) -> None:
     """Open the session database once, before anything starts.
 
-    A corrupt, read-only or foreign file raises :class:`DatabaseUnusable`, which is also a
-    ``SystemExit`` carrying one line (the file and what to do): ``recover serve`` then stops
-    with that line instead of a traceback from inside the ASGI lifespan.
+    A corrupt, read-only or foreign file — or, for a PostgreSQL URL, a bad URL, an
+    unreachable server or refused credentials — raises :class:`DatabaseUnusable`, which is
+    also a ``SystemExit`` carrying one line (the database and what to do): ``recover serve``
+    then stops with that line instead of a traceback from inside the ASGI lifespan.
     """
-    if settings.db_path is None:
+    if settings.db == ":memory:":
         return
-    SQLiteStore(settings.db).close()
+    open_store(settings.db).close()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """Build the RECOVER app. ``settings`` default to the environment (``RECOVER_*``)."""
-    settings = settings or get_settings()
+    """Build the RECOVER app. ``settings`` default to the environment (``RECOVER_*``).
+
+    With no ``settings`` and no ``RECOVER_DB`` in the environment the session log is kept in
+    memory: ``RecoverClient(app=create_app())`` is an embedded, throw-away service and must not
+    leave a ``./recover.db`` in whatever directory a script runs from. ``recover serve`` passes
+    its settings explicitly, so a server keeps its file default (``./recover.db``).
+    """
+    if settings is None:
+        settings = get_settings()
+        if "RECOVER_DB" not in os.environ:
+            settings = settings.model_copy(update={"db": ":memory:"})
     check_database(settings)
     app = FastAPI(
         title="RECOVER",

@@ -42,6 +42,7 @@ from recover.api.validation import MAX_GOAL_LEN, Checker, Vocabulary
 from recover.bridge import PrologError
 from recover.kb import Verdict
 from recover.settings import Settings
+from recover.vocabulary import install_vocabulary
 from recover.store import (
     EventRecord,
     SessionExistsError,
@@ -81,8 +82,7 @@ class SessionService:
         self.store = store
         self.settings = settings
         self.metrics = metrics
-        self.vocab = Vocabulary.from_kb(kb.vocabulary(), kb.sounds(),
-                                        class_info=getattr(kb, "class_info", None))
+        self.vocab = install_vocabulary(Vocabulary.from_kb(kb.vocabulary()))
         self.check = Checker(self.vocab, settings)
         self.pipeline = StepPipeline(kb=kb, settings=settings,
                                      previous_observation=self._previous_observation)
@@ -351,7 +351,3 @@ class SessionService:
 
     def sounds(self) -> Any:
         return call_kb("sounds", self.kb.sounds)
-
-    def vocabulary(self) -> Any:
-        """The KB's accepted vocabulary (actions, relations, states, classes, sounds)."""
-        return call_kb("vocabulary", self.kb.vocabulary)
