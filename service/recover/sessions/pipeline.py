@@ -38,8 +38,8 @@ from . import views
 from .modes import Mode
 from .results import Recovery, Usage, add_usage
 
-__all__ = ["StepInput", "StepOutcome", "StepPipeline", "call_kb", "initial_state",
-           "EXPLAIN_TIMEOUT_S"]
+__all__ = ["StepInput", "StepOutcome", "StepPipeline", "Position", "advance", "call_kb",
+           "initial_state", "next_state", "EXPLAIN_TIMEOUT_S"]
 
 log = logging.getLogger("recover.api")
 
@@ -132,6 +132,43 @@ def next_state(state: Mapping[str, Any], remaining: list[dict[str, Any]], steps:
     }
 
 
+@dataclass
+class Position:
+    """Where a request leaves the session's plan before the KB judges it (stage 1)."""
+
+    action: dict[str, Any] | None     # the executed action, bound product names mapped
+    remaining: list[dict[str, Any]]   # the remaining plan after it
+    deviated: bool                    # it was not the head of the remaining plan
+    steps: int                        # actions executed so far, this one included
+    nesting: dict[str, int]           # {"depth", "left"}: the recovery the robot is inside
+    in_recovery: bool                 # it was inside one when this request came
+    bindings: dict[str, str]          # product bindings known so far
+
+
+def advance(state: Mapping[str, Any], action: Action | None) -> Position:
+    """Stage 1: an action equal to the head of the remaining plan pops it, any other is a
+    deviation; a step taken inside a recovery counts down what is left of it."""
+    remaining: list[dict[str, Any]] = list(state["remaining"])
+    bound: dict[str, str] = dict(state.get("bindings") or {})
+    act = action.to_dict() if action is not None else None
+    deviated = False
+    if act is not None and bound:
+        # the client may still call a product by the plan's name for it
+        act = {"name": act["name"], "args": [bound.get(x, x) for x in act["args"]]}
+    if act is not None:
+        if remaining and remaining[0] == act:
+            remaining.pop(0)
+        else:
+            deviated = True
+    steps = state["steps"] + (1 if act is not None else 0)
+    # Nesting (DESIGN.md §1): inside a recovery plan, a failure is a nested one.
+    nesting = dict(state.get("recovery") or {"depth": 0, "left": 0})
+    in_recovery = nesting["left"] > 0
+    if act is not None and in_recovery:
+        nesting["left"] -= 1
+    return Position(act, remaining, deviated, steps, nesting, in_recovery, bound)
+
+
 class StepPipeline:
     """Judges one request of a session (blocking; the caller holds the session's lock)."""
 
@@ -148,24 +185,9 @@ class StepPipeline:
         recorded the event (from then on a failure leaves the KB ahead of the log)."""
         sid, state = rec.id, rec.state
         mode = Mode(rec.doc["mode"])
-        remaining: list[dict[str, Any]] = list(state["remaining"])
-        bound: dict[str, str] = dict(state.get("bindings") or {})
-        act = inp.action.to_dict() if inp.action is not None else None
-        deviated = False
-        if act is not None and bound:
-            # the client may still call a product by the plan's name for it
-            act = {"name": act["name"], "args": [bound.get(x, x) for x in act["args"]]}
-        if act is not None:
-            if remaining and remaining[0] == act:
-                remaining.pop(0)
-            else:
-                deviated = True
-        steps = state["steps"] + (1 if act is not None else 0)
-        # Nesting (DESIGN.md §1): inside a recovery plan, a failure is a nested one.
-        rstate = dict(state.get("recovery") or {"depth": 0, "left": 0})
-        in_recovery = rstate["left"] > 0
-        if act is not None and in_recovery:
-            rstate["left"] -= 1
+        pos = advance(state, inp.action)
+        act, remaining, bound, rstate = pos.action, pos.remaining, pos.bindings, pos.nesting
+        steps, deviated, in_recovery = pos.steps, pos.deviated, pos.in_recovery
 
         kb_plan = list(remaining)   # as sent: a replay must bind the products again
         verdict: Verdict
