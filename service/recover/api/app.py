@@ -24,7 +24,7 @@ from fastapi.staticfiles import StaticFiles
 
 from recover.api.errors import install_error_handlers
 from recover.api.metrics import Metrics
-from recover.api.middleware import BodySizeLimit, BodyTimeout
+from recover.api.middleware import BodySizeLimit, BodyTimeout, native_telemetry
 from recover.api import ui, vocabulary
 from recover.api.openapi_ux import tidy_openapi
 from recover.api.routers import health, ontology, sessions, steps
@@ -150,6 +150,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         docs_url=None,
         redoc_url=None,
         swagger_ui_oauth2_redirect_url="/docs/oauth2-redirect",
+        **native_telemetry(),  # FastAPI's OpenTelemetry wrapper: only with a provider
     )
     app.state.settings = settings
     app.state.metrics = Metrics()

@@ -42,6 +42,7 @@ class Metrics:
                                         "Time to create a session (plan check included).",
                                         buckets=_LATENCY_BUCKETS, registry=r)
         self.up = Gauge("recover_up", "1 while the knowledge base is loaded.", registry=r)
+        self._children: dict[tuple[int, str], Any] = {}
 
     def session_created(self, mode: str, seconds: float,
                         failures: Sequence[Mapping[str, Any]] = (),
@@ -59,8 +60,10 @@ class Metrics:
     def verdict(self, kind: str, failures: Sequence[Mapping[str, Any]],
                 recovery: Mapping[str, Any] | None, usage: Mapping[str, Any] | None,
                 seconds: float) -> None:
-        self.steps.labels(kind=kind).inc()
-        self.verdicts.labels(status="failure" if failures else "success").inc()
+        """One judged step or observation (on every ``/steps``: the labelled children of
+        the common case are looked up once, see :meth:`_child`)."""
+        self._child(self.steps, "kind", kind).inc()
+        self._child(self.verdicts, "status", "failure" if failures else "success").inc()
         for f in failures:
             self.failures.labels(failure_class=str(f.get("class"))).inc()
         if recovery is not None:
@@ -70,7 +73,22 @@ class Metrics:
             self.llm_calls.inc(usage.get("calls", 0))
             self.llm_tokens.inc(usage.get("tokens", 0))
             self.llm_cost.inc(usage.get("cost_usd", 0.0))
-        self.latency.labels(kind=kind).observe(seconds)
+        self._child(self.latency, "kind", kind).observe(seconds)
+
+    def _child(self, metric: Any, label: str, value: str) -> Any:
+        """``metric.labels(label=value)``, looked up once per value.
+
+        ``labels()`` takes a lock and builds a key on every call, and the step path calls
+        it three times per request for a handful of values ("step", "observation",
+        "success", "failure"). prometheus_client returns the same child for the same
+        labels, so caching it changes no number; a child still appears in ``/metrics``
+        only once it was first used.
+        """
+        key = (id(metric), value)
+        child = self._children.get(key)
+        if child is None:
+            child = self._children[key] = metric.labels(**{label: value})
+        return child
 
     def render(self) -> bytes:
         return generate_latest(self.registry)

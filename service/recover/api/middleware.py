@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import asyncio
 import json
+import sys
+from collections.abc import Callable
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -82,6 +84,24 @@ class _BodyTimedOut(Exception):
     """The client did not finish sending its body in time."""
 
 
+if sys.version_info >= (3, 11):
+    async def _receive_by(receive: Receive, deadline: float) -> Message:
+        """``await receive()``, or :class:`asyncio.TimeoutError` at loop time ``deadline``.
+
+        ``asyncio.timeout_at`` arms one timer on the current task. ``asyncio.wait_for``
+        (Python 3.11) wraps the receive in a new task and so costs an extra event-loop
+        round per body message: about 0.1 ms per request when the body arrives after the
+        headers, as it does from httpx (docs/PERFORMANCE.md).
+        """
+        async with asyncio.timeout_at(deadline):
+            return await receive()
+else:  # pragma: no cover - Python 3.10 has no asyncio.timeout_at
+    async def _receive_by(receive: Receive, deadline: float) -> Message:
+        """``await receive()``, or :class:`asyncio.TimeoutError` at loop time ``deadline``."""
+        loop = asyncio.get_running_loop()
+        return await asyncio.wait_for(receive(), max(0.0, deadline - loop.time()))
+
+
 class BodyTimeout:
     """408 ``request_timeout`` when a request body is not fully received within ``seconds``.
 
@@ -111,7 +131,7 @@ class BodyTimeout:
             if deadline is None:
                 deadline = loop.time() + self.seconds
             try:
-                message = await asyncio.wait_for(receive(), max(0.0, deadline - loop.time()))
+                message = await _receive_by(receive, deadline)
             except asyncio.TimeoutError:
                 raise _BodyTimedOut() from None
             if message.get("type") != "http.request" or not message.get("more_body", False):
@@ -132,3 +152,60 @@ class BodyTimeout:
             await _send_error(send, 408, "request_timeout",
                               f"the request body was not received within {self.seconds:g} s",
                               {"body_timeout_s": self.seconds})
+
+
+# ----------------------------------------------------------------------------- telemetry
+#: The OpenTelemetry API's own stand-ins, which export nothing: the global providers until
+#: an SDK or a vendor sets real ones. (By class name: the logs API moved from
+#: ``opentelemetry._logs`` to ``opentelemetry.logs``, and FastAPI 0.163 recognises only the
+#: old module's proxy, so it counts the new one as configured.)
+_PLACEHOLDER_PROVIDERS = frozenset({
+    "ProxyTracerProvider", "NoOpTracerProvider", "_ProxyMeterProvider", "NoOpMeterProvider",
+    "ProxyLoggerProvider", "NoOpLoggerProvider",
+})
+
+
+_provider_getters: tuple[Callable[[], Any], ...] = ()
+
+
+def _global_providers() -> tuple[Any, ...]:
+    """The global tracer, meter and logger providers (ImportError without the API)."""
+    global _provider_getters
+    if not _provider_getters:
+        from opentelemetry import metrics, trace
+
+        try:
+            from opentelemetry import logs  # type: ignore[attr-defined]
+        except ImportError:  # an opentelemetry-api before the logs API moved
+            from opentelemetry import _logs as logs
+        _provider_getters = (trace.get_tracer_provider, metrics.get_meter_provider,
+                             logs.get_logger_provider)
+    return tuple(get() for get in _provider_getters)
+
+
+def _no_telemetry_exporter(scope: Scope) -> bool:
+    """True while every global OpenTelemetry provider is a placeholder: then FastAPI's
+    telemetry would only build request records nobody receives (~0.04 ms a request)."""
+    return all(type(p).__name__ in _PLACEHOLDER_PROVIDERS
+               and type(p).__module__.startswith("opentelemetry.")
+               for p in _global_providers())
+
+
+def native_telemetry() -> dict[str, Any]:
+    """Keyword arguments for ``FastAPI(...)``: its native OpenTelemetry wrapper skips a
+    request while no provider is configured, and works as before once one is (checked
+    per request, so a provider set after start-up is honoured).
+
+    Empty (FastAPI's defaults) when this FastAPI or the OpenTelemetry API lacks it.
+    """
+    import inspect
+
+    from fastapi import FastAPI
+
+    if "telemetry" not in inspect.signature(FastAPI.__init__).parameters:
+        return {}
+    try:
+        _global_providers()
+    except ImportError:
+        return {}
+    return {"telemetry": {"exclude": _no_telemetry_exporter}}
