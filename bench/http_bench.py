@@ -714,39 +714,52 @@ def _probed_serve(argv: list[str]) -> int:
     return int(cli_main(rest) or 0)
 
 
-def profile_report(rows: list[dict[str, float]], client_mean_ms: float,
-                   client_p50_ms: float) -> tuple[str, list[dict[str, Any]]]:
-    """The ranked table (markdown) of mean ms per step, and the same as data."""
-    def mean(key: str) -> float:
-        return statistics.fmean(r.get(key, 0.0) for r in rows) * 1000
+def profile_report(rows: list[dict[str, float]], client_ms: Sequence[float]
+                   ) -> tuple[str, list[dict[str, Any]]]:
+    """The ranked table (markdown) of ms per step, and the same as data.
 
-    asgi = mean("asgi")
+    Each row is a self time (a layer minus the layers it calls), so the means add up to
+    the client's mean. The p50 column is the median of that row's per-request time
+    (medians do not add up); on a loaded machine it is the steadier figure.
+    """
+    def per_request(plus: Sequence[str], minus: Sequence[str]) -> list[float]:
+        return [(sum(r.get(k, 0.0) for k in plus) - sum(r.get(k, 0.0) for k in minus)) * 1000
+                for r in rows]
+
+    server = per_request(("asgi", "h11_parse", "loop_to_app"), ())
+    client_mean = statistics.fmean(client_ms)
     items = []
     for label, plus, minus, where in PROFILE_ROWS:
-        ms = sum(mean(k) for k in plus) - sum(mean(k) for k in minus)
-        items.append({"what": label, "ms": round(ms, 3), "where": where})
-    outside = client_mean_ms - asgi - mean("h11_parse") - mean("loop_to_app")
-    items.append({"what": "outside the app: client, loopback, uvicorn write",
-                  "ms": round(outside, 3), "where": "client mean − server time"})
+        ms = per_request(plus, minus)
+        items.append({"what": label, "ms": round(statistics.fmean(ms), 3),
+                      "p50_ms": round(pct(ms, 50), 3), "where": where})
+    outside = [c - s for c, s in zip(client_ms, server)] if len(client_ms) == len(server) \
+        else [client_mean - statistics.fmean(server)]
+    items.append({"what": "outside the server: client, loopback, uvicorn's socket write",
+                  "ms": round(statistics.fmean(outside), 3), "p50_ms": round(pct(outside, 50), 3),
+                  "where": "client time − server time"})
     items.sort(key=lambda i: -i["ms"])
-    json_calls = {k: statistics.fmean(r.get("#" + k, 0.0) for r in rows)
-                  for k in ("json_dumps", "json_loads", "logging")}
-    lines = [f"{len(rows)} steps; client p50 {client_p50_ms:.2f} ms, mean "
-             f"{client_mean_ms:.2f} ms; server (ASGI) mean {asgi:.2f} ms, p50 "
-             f"{pct([r['asgi'] * 1000 for r in rows], 50):.2f} ms",
-             "", "| rank | ms/step | share | what | where |", "|---:|---:|---:|---|---|"]
+    calls = {k: statistics.fmean(r.get("#" + k, 0.0) for r in rows)
+             for k in ("json_dumps", "json_loads", "logging")}
+    spent = {k: statistics.fmean(r.get(k, 0.0) for r in rows) * 1000 for k in calls}
+    lines = [f"{len(rows)} steps; client p50 {pct(client_ms, 50):.2f} ms, mean "
+             f"{client_mean:.2f} ms; server (uvicorn parse + ASGI) p50 {pct(server, 50):.2f} "
+             f"ms, mean {statistics.fmean(server):.2f} ms",
+             "", "| rank | mean ms | p50 ms | share | what | where |",
+             "|---:|---:|---:|---:|---|---|"]
     for i, it in enumerate(items, 1):
-        share = 100 * it["ms"] / client_mean_ms if client_mean_ms else 0.0
-        lines.append(f"| {i} | {it['ms']:.3f} | {share:.1f}% | {it['what']} | {it['where']} |")
-    lines += ["", f"Per step: json.dumps ×{json_calls['json_dumps']:.1f} "
-              f"({mean('json_dumps'):.3f} ms), json.loads ×{json_calls['json_loads']:.1f} "
-              f"({mean('json_loads'):.3f} ms) — inside the rows above; log records "
-              f"×{json_calls['logging']:.1f} ({mean('logging'):.3f} ms)."]
+        share = 100 * it["ms"] / client_mean if client_mean else 0.0
+        lines.append(f"| {i} | {it['ms']:.3f} | {it['p50_ms']:.3f} | {share:.1f}% | "
+                     f"{it['what']} | {it['where']} |")
+    lines += ["", f"Per step: json.dumps ×{calls['json_dumps']:.1f} ({spent['json_dumps']:.3f} "
+              f"ms), json.loads ×{calls['json_loads']:.1f} ({spent['json_loads']:.3f} ms), both "
+              f"inside the rows above; log records ×{calls['logging']:.1f} "
+              f"({spent['logging']:.3f} ms)."]
     return "\n".join(lines), items
 
 
-async def _profile_level(url: str, steps: int) -> tuple[float, float]:
-    """One session, ``steps`` steps; the client's mean and p50 (ms)."""
+async def _profile_level(url: str, steps: int) -> list[float]:
+    """One session, ``steps`` steps (whole episodes); the client's time of each (ms)."""
     c = RawHTTP(url, 120.0)
     ms: list[float] = []
     n = 0
@@ -768,7 +781,94 @@ async def _profile_level(url: str, steps: int) -> tuple[float, float]:
                 _log(f"  profile: {len(ms)}/{steps} steps")
     finally:
         await c.aclose()
-    return statistics.fmean(ms), pct(ms, 50)
+    return ms
+
+
+def store_sync_ab(appends: int, tmp: Path, gap_s: float = 0.003
+                  ) -> dict[str, dict[str, float]]:
+    """``SQLiteStore.append_event`` of a step-sized event with ``synchronous=FULL`` (the
+    default) and ``NORMAL``, in alternating blocks so that both see the same load.
+
+    ``gap_s`` between appends: one session's steps come a few ms apart, and back-to-back
+    fsyncs queue behind each other (several times slower than paced ones on this disk).
+    """
+    sys.path[:0] = [str(REPO / "service")]
+    from recover.store import EventRecord, SessionRecord, SQLiteStore
+
+    session, bodies = episode("cup_1")
+    plan = _plan_dicts("cup_1")
+    verdict = {"session_id": "s", "event": "e2", "step": 1, "status": "success", "failures": [],
+               "recovery": None, "next_action": {"name": plan[1]["name"], "args": plan[1]["args"],
+                                                 "text": "pick_up(cup_1)"},
+               "remaining_plan": [{**a, "text": "…"} for a in plan[1:]], "done": False,
+               "deviated": False, "recovery_depth": 0, "bindings": {}, "latency_ms": 2.5,
+               "explanation": "The robot walked to the cup; nothing needs attention."}
+    data = {"action": plan[0], "action_success": True, "sound": None,
+            "observation": bodies[0]["observation"], "kb_plan": plan[1:], "verdict": verdict}
+    state = {"remaining": plan[1:], "steps": 1, "done": False, "last_status": "success",
+             "failures": 0, "cost": {"llm_calls": 0, "tokens": 0, "cost_usd": 0.0,
+                                     "budget_usd": 1.0},
+             "latency": {"count": 1, "total_ms": 2.5, "max_ms": 2.5},
+             "recovery": {"depth": 0, "left": 0}}
+    stores = {m: SQLiteStore(tmp / f"sync-{m}.db", synchronous=m)  # type: ignore[arg-type]
+              for m in ("FULL", "NORMAL")}
+    times: dict[str, list[float]] = {m: [] for m in stores}
+    try:
+        for st in stores.values():
+            st.create_session(SessionRecord("s", time.time(), time.time(), 0, session, state))
+        seq = {m: 0 for m in stores}
+        for _ in range(max(1, appends // 50)):  # blocks of 50: one file's fsyncs in a row
+            for m, st in stores.items():
+                for _ in range(50):
+                    event = EventRecord("s", seq[m] + 1, "step", time.time(), data)
+                    t0 = time.perf_counter()
+                    st.append_event(event, state=state, expected_seq=seq[m])
+                    times[m].append((time.perf_counter() - t0) * 1000)
+                    seq[m] += 1
+                    time.sleep(gap_s)
+    finally:
+        for st in stores.values():
+            st.close()
+    return {m: {"p50": pct(t, 50), "p99": pct(t, 99), "mean": statistics.fmean(t)}
+            for m, t in times.items()}
+
+
+async def _hop_round_trips(n: int) -> tuple[float, float]:
+    """p50 of an empty ``run_in_threadpool`` round trip, and of two in a row (what a sync
+    route with a response model costs: the endpoint, then the response validation)."""
+    from starlette.concurrency import run_in_threadpool
+
+    def nothing() -> None:
+        return None
+
+    one: list[float] = []
+    two: list[float] = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        await run_in_threadpool(nothing)
+        t1 = time.perf_counter()
+        await run_in_threadpool(nothing)
+        await run_in_threadpool(nothing)
+        t2 = time.perf_counter()
+        one.append((t1 - t0) * 1000)
+        two.append((t2 - t1) * 1000)
+    return pct(one, 50), pct(two, 50)
+
+
+def micro_report(tmp: Path) -> str:
+    """The two cheapest-to-settle questions of the profile, measured apart."""
+    sync = store_sync_ab(300, tmp)
+    one, two = asyncio.run(_hop_round_trips(2000))
+    f, n = sync["FULL"], sync["NORMAL"]
+    return "\n".join([
+        "| micro-benchmark (same run) | p50 ms | p99 ms | mean ms |", "|---|---:|---:|---:|",
+        f"| SQLite append_event, synchronous=FULL (default), 3 ms apart | {f['p50']:.3f} | {f['p99']:.3f} "
+        f"| {f['mean']:.3f} |",
+        f"| SQLite append_event, synchronous=NORMAL, 3 ms apart | {n['p50']:.3f} | {n['p99']:.3f} "
+        f"| {n['mean']:.3f} |",
+        f"| empty thread-pool round trip (run_in_threadpool) | {one:.3f} | | |",
+        f"| two in a row (sync route + response validation) | {two:.3f} | | |",
+    ])
 
 
 def run_profile(steps: int, tmp: Path, access_log: bool) -> str:
@@ -780,7 +880,8 @@ def run_profile(steps: int, tmp: Path, access_log: bool) -> str:
     try:
         server.wait_ready(time.monotonic() + START_TIMEOUT_S)
         _log(f"profile: one session, {steps} steps, timers in the server")
-        client_mean, client_p50 = asyncio.run(_profile_level(server.url, steps))
+        client_ms = asyncio.run(_profile_level(server.url, steps))
+        time.sleep(0.5)  # the last request's timings are added after its answer was sent
         server.proc.send_signal(signal.SIGUSR1)
         deadline = time.monotonic() + 30
         while not out.exists() and time.monotonic() < deadline:
@@ -790,8 +891,13 @@ def run_profile(steps: int, tmp: Path, access_log: bool) -> str:
         rows = json.loads(out.read_text())
     finally:
         server.stop()
-    text, _ = profile_report(rows, client_mean, client_p50)
-    return text
+    if len(rows) != len(client_ms):
+        raise SystemExit(f"the profiled server timed {len(rows)} steps, the client "
+                         f"{len(client_ms)}")
+    # the first episode pays for lazy imports and cold caches: not a step's cost
+    text, _ = profile_report(rows[4:] or rows, client_ms[4:] or client_ms)
+    _log("profile: micro-benchmarks (SQLite synchronous, thread-pool hop) …")
+    return text + "\n\n" + micro_report(tmp)
 
 
 # ----------------------------------------------------------------------------- main

@@ -11,7 +11,6 @@ from __future__ import annotations
 import asyncio
 import json
 import sys
-from collections.abc import Callable
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -165,22 +164,23 @@ _PLACEHOLDER_PROVIDERS = frozenset({
 })
 
 
-_provider_getters: tuple[Callable[[], Any], ...] = ()
+_otel_apis: tuple[Any, ...] = ()
 
 
 def _global_providers() -> tuple[Any, ...]:
     """The global tracer, meter and logger providers (ImportError without the API)."""
-    global _provider_getters
-    if not _provider_getters:
+    global _otel_apis
+    if not _otel_apis:
         from opentelemetry import metrics, trace
 
         try:
             from opentelemetry import logs  # type: ignore[attr-defined]
         except ImportError:  # an opentelemetry-api before the logs API moved
             from opentelemetry import _logs as logs
-        _provider_getters = (trace.get_tracer_provider, metrics.get_meter_provider,
-                             logs.get_logger_provider)
-    return tuple(get() for get in _provider_getters)
+        _otel_apis = (trace, metrics, logs)
+    trace, metrics, logs = _otel_apis
+    return (trace.get_tracer_provider(), metrics.get_meter_provider(),
+            logs.get_logger_provider())
 
 
 def _no_telemetry_exporter(scope: Scope) -> bool:
