@@ -12,9 +12,9 @@ so every level is printed beside baselines taken in the same run, and as ratios:
   what the reasoning itself costs.
 
 It starts real ``recover serve`` processes (today's CLI, as the README runs it) on free
-127.0.0.1 ports with a temporary SQLite database, drives clean "cup to the sink" episodes
-(a session and 4 steps each) from N concurrent sessions with bounded loops, and prints
-progress while it runs, then one line per level::
+127.0.0.1 ports with a temporary SQLite database, warms each up with one untimed episode,
+drives clean "cup to the sink" episodes (a session and 4 steps each) from N concurrent
+sessions with bounded loops, and prints progress while it runs, then one line per level::
 
     python bench/http_bench.py [--steps 400] [--levels 1,10,100] [--json FILE]
         [--workers N] [--replicas N] [--db URL] [--client raw|httpx] [--url URL]
@@ -375,6 +375,22 @@ async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
         "healthz_per_s": round(len(health_ms) / health_wall, 1) if health_wall > 0 else None,
         "ratio_p50": _ratio(p50, pct(health_ms, 50)),
     }
+
+
+async def warm_up(urls: Sequence[str], timeout: float = 120.0) -> None:
+    """One untimed episode per server: the first step pays for lazy imports and cold caches
+    (tens of ms), which would otherwise be the p99 of a short level."""
+    for i, url in enumerate(urls):
+        c = RawHTTP(url, timeout)
+        try:
+            session, bodies = episode(f"cup_warm_{i}")
+            status, payload = await c.request("POST", "/v1/sessions", session)
+            if status == 201:
+                sid = json.loads(payload)["id"]
+                for body in bodies:
+                    await c.request("POST", f"/v1/sessions/{sid}/steps", body)
+        finally:
+            await c.aclose()
 
 
 # ----------------------------------------------------------------------------- baselines
@@ -978,11 +994,13 @@ def main(argv: list[str] | None = None) -> int:
                 "--profile start servers and cannot be combined with it")
 
     _log(f"http_bench: {_load()}")
-    if args.workers is not None and args.workers > 1 and not args.url:
-        if not serve_supports("--workers"):
+    serve_workers = args.workers  # what is passed to recover serve
+    if args.workers is not None and not serve_supports("--workers"):
+        if args.workers > 1:
             print(f"--workers {args.workers}: unsupported — this recover serve has no "
                   "--workers option (recover serve --help); nothing was run", flush=True)
             return 2
+        serve_workers = None  # one worker is what it runs anyway
 
     base: dict[str, Any] = {}
     if not args.no_kb_baseline:
@@ -1002,20 +1020,23 @@ def main(argv: list[str] | None = None) -> int:
         else:
             db = args.db or str(tmp / "bench.db")
             _log(f"starting {args.replicas} × recover serve "
-                 f"(RECOVER_DB={db if args.db else 'a temporary SQLite file'}) …")
+                 f"(RECOVER_DB={_shown_db(db) if args.db else 'a temporary SQLite file'}) …")
             t0 = time.monotonic()
             try:
-                servers = start_servers(args.replicas, db=db, tmp=tmp, workers=args.workers,
+                servers = start_servers(args.replicas, db=db, tmp=tmp, workers=serve_workers,
                                         access_log=args.access_log)
             except SystemExit as exc:
                 if args.db and "://" in args.db:
+                    password = urlsplit(args.db).password
+                    why = str(exc).replace(password, "***") if password else str(exc)
                     print(f"--db {_shown_db(args.db)}: unsupported or unreachable — the "
-                          f"server did not start: {exc}", flush=True)
+                          f"server did not start: {why}", flush=True)
                     return 2
                 raise
             urls = [s.url for s in servers]
             _log(f"  up in {time.monotonic() - t0:.1f} s: {', '.join(urls)}")
         try:
+            asyncio.run(warm_up(urls, args.timeout))
             for c in args.levels:
                 _log(f"level: {c} concurrent sessions, {args.steps} steps …")
                 row = asyncio.run(run_level(urls, c, args.steps, client=args.client,
