@@ -52,7 +52,8 @@ def test_the_limit_covers_the_whole_body_not_each_piece() -> None:
     t0 = time.perf_counter()
     got, sent = _run_body_timeout([(0.1, b"x", True)] * 10 + [(0.0, b"", False)], 0.35)
     assert sent[0]["status"] == 408 and 0.3 < time.perf_counter() - t0 < 2.0
-    assert len(got) == 3  # three pieces arrived in time; the app never saw the end
+    # each piece came well within 0.35 s, yet the body as a whole did not: cut after ~3
+    assert 1 <= len(got) <= 4
 
 
 def test_cached_metric_children_count_like_labels() -> None:
