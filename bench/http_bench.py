@@ -774,9 +774,10 @@ def profile_report(rows: list[dict[str, float]], client_ms: Sequence[float]
     return "\n".join(lines), items
 
 
-async def _profile_level(url: str, steps: int) -> list[float]:
+async def _profile_level(url: str, steps: int, client: str = "raw") -> list[float]:
     """One session, ``steps`` steps (whole episodes); the client's time of each (ms)."""
-    c = RawHTTP(url, 120.0)
+    pool = Pool([url], client, 1, 120.0)
+    c = pool.client(0)
     ms: list[float] = []
     n = 0
     try:
@@ -796,7 +797,7 @@ async def _profile_level(url: str, steps: int) -> list[float]:
             if n % 100 == 0:
                 _log(f"  profile: {len(ms)}/{steps} steps")
     finally:
-        await c.aclose()
+        await pool.aclose()
     return ms
 
 
@@ -887,7 +888,7 @@ def micro_report(tmp: Path) -> str:
     ])
 
 
-def run_profile(steps: int, tmp: Path, access_log: bool) -> str:
+def run_profile(steps: int, tmp: Path, access_log: bool, client: str = "raw") -> str:
     out = tmp / "probes.json"
     server = Server(db=str(tmp / "profile.db"), log_file=tmp / "profile-server.log",
                     access_log=access_log,
@@ -895,8 +896,8 @@ def run_profile(steps: int, tmp: Path, access_log: bool) -> str:
                             str(out)])
     try:
         server.wait_ready(time.monotonic() + START_TIMEOUT_S)
-        _log(f"profile: one session, {steps} steps, timers in the server")
-        client_ms = asyncio.run(_profile_level(server.url, steps))
+        _log(f"profile: one session, {steps} steps, timers in the server, client {client}")
+        client_ms = asyncio.run(_profile_level(server.url, steps, client))
         time.sleep(0.5)  # the last request's timings are added after its answer was sent
         server.proc.send_signal(signal.SIGUSR1)
         deadline = time.monotonic() + 30
@@ -1052,7 +1053,7 @@ def main(argv: list[str] | None = None) -> int:
             for s in servers:
                 s.stop()
         if args.profile:
-            profile_text = run_profile(args.steps, tmp, args.access_log)
+            profile_text = run_profile(args.steps, tmp, args.access_log, args.client)
 
     target = args.url or f"{len(urls)} × recover serve (workers: {args.workers or 1})"
     print(f"RECOVER HTTP bench — {target}; client {args.client}; "

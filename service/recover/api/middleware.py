@@ -88,9 +88,8 @@ if sys.version_info >= (3, 11):
         """``await receive()``, or :class:`asyncio.TimeoutError` at loop time ``deadline``.
 
         ``asyncio.timeout_at`` arms one timer on the current task. ``asyncio.wait_for``
-        (Python 3.11) wraps the receive in a new task and so costs an extra event-loop
-        round per body message: about 0.1 ms per request when the body arrives after the
-        headers, as it does from httpx (docs/PERFORMANCE.md).
+        (Python 3.11) wraps every receive in a new task, scheduled by the event loop: half
+        of this middleware's cost per request (0.02–0.03 ms here, docs/PERFORMANCE.md).
         """
         async with asyncio.timeout_at(deadline):
             return await receive()
