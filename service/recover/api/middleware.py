@@ -1,5 +1,6 @@
-"""ASGI middleware: the request body size limit (413 before anything parses the body) and the
-body upload timeout (408).
+"""ASGI middleware: the request body size limit (413 before anything parses the body), the
+body upload timeout (408), and when FastAPI's own OpenTelemetry wrapper runs
+(:func:`native_telemetry`).
 
 Pure ASGI rather than ``BaseHTTPMiddleware`` so that it costs one buffer copy, works for
 chunked uploads without a Content-Length, and never lets an oversized body reach
