@@ -45,6 +45,13 @@ class Settings(BaseSettings):
         "embedded default), ':memory:' (tests only: lost on exit), or a PostgreSQL URL "
         "postgresql://user:password@host:port/database shared by several replicas.",
     )
+    db_synchronous: Literal["FULL", "NORMAL"] = Field(
+        default="FULL",
+        description="SQLite commit durability (RECOVER_DB_SYNCHRONOUS): FULL fsyncs every "
+        "commit, so an acknowledged step survives a killed process, an OS crash and a power "
+        "cut; NORMAL (faster: no fsync per step) still survives a killed process, but the "
+        "last steps before an OS crash or power cut may be lost. Ignored for PostgreSQL.",
+    )
 
     # --- access --------------------------------------------------------------------------
     api_key: SecretStr | None = Field(

@@ -106,7 +106,8 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     store: Store | None = None
     try:
         try:
-            store = await run_in_threadpool(open_store, settings.db)
+            store = await run_in_threadpool(
+                lambda: open_store(settings.db, synchronous=settings.db_synchronous))
         except DatabaseUnusable as exc:
             log.critical("%s", exc)
             raise
@@ -135,7 +136,7 @@ def check_database(settings: Settings) -> None:
     """
     if settings.db == ":memory:":
         return
-    open_store(settings.db).close()
+    open_store(settings.db, synchronous=settings.db_synchronous).close()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

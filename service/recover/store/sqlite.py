@@ -5,6 +5,21 @@ mode with ``synchronous=FULL`` survives a killed process and a power cut. One co
 guarded by a lock makes it safe to call from any thread (the API runs it in the thread pool,
 never on the event loop). JSON is stored ASCII-escaped so that no client string can break the
 encoding (:func:`recover.store.base.dumps`, shared with the PostgreSQL store).
+
+Group commit. The fsync of a commit is the dearest part of a step (docs/PERFORMANCE.md), so
+appends that arrive while another one is being committed are committed *together*: each
+append joins a queue, and whichever thread holds the connection next writes every queued
+append in one transaction (one savepoint each) and commits once — one fsync for the batch.
+Every caller still returns only after its own append is committed (durable as the
+``synchronous`` setting promises), and each append keeps its own optimistic seq check: a stale
+or vanished session fails that append alone, its batch-mates commit. A lone append is a batch
+of one, exactly the old one-transaction-per-append behaviour.
+
+``synchronous`` (``RECOVER_DB_SYNCHRONOUS``): ``FULL`` (default) fsyncs the WAL at every
+commit, so an acknowledged step survives a killed process, an OS crash and a power cut.
+``NORMAL`` fsyncs only at checkpoints: an acknowledged step still survives a killed process
+(the WAL is in the OS's page cache), but the last commits before an OS crash or power cut may
+be lost — the database stays consistent, those sessions simply end a few steps earlier.
 """
 
 from __future__ import annotations
@@ -13,6 +28,7 @@ import sqlite3
 import threading
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -56,18 +72,45 @@ _SCHEMA: Sequence[str] = (
 )
 
 
-class SQLiteStore:
-    """The embedded :class:`Store`: one SQLite file in WAL mode.
+#: The ``synchronous`` modes a store may be opened with (``RECOVER_DB_SYNCHRONOUS``).
+Synchronous = Literal["FULL", "NORMAL"]
 
-    ``synchronous`` is ``FULL`` by default: an acknowledged step survives not only a killed
-    process but also a power cut; ``NORMAL`` is faster and still survives a killed process.
+
+@dataclass(eq=False)
+class _Append:
+    """One queued :meth:`SQLiteStore.append_event`, until a committing thread resolves it.
+
+    ``done`` is set (under the connection lock) once the batch holding it committed or
+    failed; ``error`` is then what the caller raises, None for a committed append.
     """
 
-    def __init__(
-        self, path: str | Path, *, synchronous: Literal["FULL", "NORMAL"] = "FULL"
-    ) -> None:
+    event: EventRecord
+    expected_seq: int
+    data: str
+    state: str
+    done: bool = False
+    error: BaseException | None = field(default=None, repr=False)
+
+
+class SQLiteStore:
+    """The embedded :class:`Store`: one SQLite file in WAL mode, appends group-committed.
+
+    ``synchronous`` is ``FULL`` by default: an acknowledged step survives not only a killed
+    process but also a power cut; ``NORMAL`` is faster and still survives a killed process
+    (module docstring: the trade-off, and how concurrent appends share one commit).
+    """
+
+    def __init__(self, path: str | Path, *, synchronous: Synchronous = "FULL") -> None:
+        if synchronous not in ("FULL", "NORMAL"):  # it becomes PRAGMA text: never anything else
+            raise ValueError(f"synchronous must be FULL or NORMAL, not {synchronous!r}")
         self.path = str(path)
+        self.synchronous: Synchronous = synchronous
         self._write_failed: str | None = None  # why the last write failed, until one succeeds
+        self._queue: list[_Append] = []  # appends waiting for the next commit
+        self._queue_lock = threading.Lock()  # guards _queue only (held for a list operation)
+        #: Commits and appends written so far (group commit: appends / commits >= 1).
+        self.commits = 0
+        self.appends = 0
         try:
             self._open(synchronous)
         except DatabaseUnusable:
@@ -116,11 +159,11 @@ class SQLiteStore:
         """Roll back if a transaction is still open. SQLite may already have rolled it
         back itself (a full disk does), and a second ROLLBACK would raise "no transaction
         is active" and hide the error that matters."""
-        if self._conn.in_transaction:
-            try:
+        try:
+            if self._conn.in_transaction:
                 self._conn.execute("ROLLBACK")
-            except sqlite3.Error:
-                log.warning("ROLLBACK failed", exc_info=True)
+        except sqlite3.Error:  # a closed connection, too: nothing left to roll back
+            log.warning("ROLLBACK failed", exc_info=True)
 
     def _failed(self, exc: sqlite3.Error) -> StoreWriteError:
         """Record a failed write (for /healthz) and wrap it."""
@@ -169,40 +212,98 @@ class SQLiteStore:
     def append_event(
         self, event: EventRecord, *, state: dict[str, Any], expected_seq: int
     ) -> None:
+        """Append ``event`` and replace the state, if the session is still at ``expected_seq``.
+
+        Returns once the append is committed — in a transaction of its own or together with
+        the appends queued meanwhile (group commit, module docstring). Raises
+        :class:`StaleSessionError` / :class:`SessionGoneError` for this append alone, and
+        :class:`StoreWriteError` when the database cannot write it.
+        """
         if event.seq != expected_seq + 1:
             raise ValueError("event.seq must be expected_seq + 1")
         if not storable_id(event.session_id):
             raise SessionGoneError(event.session_id)
-        data, state_text = dumps(event.data), dumps(state)
-        with self._lock:
+        mine = _Append(event, expected_seq, dumps(event.data), dumps(state))
+        with self._queue_lock:
+            self._queue.append(mine)
+        with self._lock:  # while we wait here, the holder may commit our append with its own
+            if not mine.done:
+                with self._queue_lock:
+                    batch, self._queue = self._queue, []
+                self._commit(batch)
+        if mine.error is not None:
+            raise mine.error
+
+    def _commit(self, batch: list[_Append]) -> None:
+        """Write ``batch`` in one transaction and commit once; resolve every append in it.
+
+        Called with the connection lock held. Each append runs in a savepoint: a seq check
+        that fails, or a statement that fails while the transaction survives (a constraint,
+        a trigger), undoes that append only. A failure of the transaction itself (BEGIN,
+        COMMIT, SQLite rolling back on its own, e.g. on a full disk) fails every append of
+        the batch that was not already refused.
+        """
+        try:
             cur = self._conn.cursor()
-            try:
-                cur.execute("BEGIN IMMEDIATE")
-                cur.execute(
-                    "UPDATE sessions SET seq = ?, state = ?, updated_at = ? "
-                    "WHERE id = ? AND seq = ?",
-                    (event.seq, state_text, event.at, event.session_id, expected_seq),
-                )
-                if cur.rowcount != 1:
-                    exists = cur.execute(
-                        "SELECT 1 FROM sessions WHERE id = ?", (event.session_id,)
-                    ).fetchone()
-                    raise (StaleSessionError if exists else SessionGoneError)(event.session_id)
+            cur.execute("BEGIN IMMEDIATE")
+            written = sum(self._write_one(cur, item) for item in batch)
+            cur.execute("COMMIT")
+        except sqlite3.Error as exc:
+            self._rollback()
+            failed = self._failed(exc)
+            for item in batch:
+                if item.error is None:
+                    item.error = failed
+        except BaseException as exc:  # an interrupt: nothing of the batch is committed
+            self._rollback()
+            for item in batch:
+                if item.error is None:
+                    item.error = StoreWriteError(
+                        f"cannot write to {self.path}: interrupted ({type(exc).__name__})")
+            raise
+        else:
+            self.commits += 1
+            self.appends += written
+            if written:
+                self._write_failed = None
+        finally:
+            for item in batch:
+                item.done = True
+
+    def _write_one(self, cur: sqlite3.Cursor, item: _Append) -> bool:
+        """Write one append in a savepoint of the open transaction.
+
+        False (and ``item.error`` set) when it is refused or its statement fails; a failure
+        that ends the whole transaction is raised, for :meth:`_commit` to fail the batch.
+        """
+        ev = item.event
+        cur.execute("SAVEPOINT append")
+        try:
+            cur.execute(
+                "UPDATE sessions SET seq = ?, state = ?, updated_at = ? "
+                "WHERE id = ? AND seq = ?",
+                (ev.seq, item.state, ev.at, ev.session_id, item.expected_seq),
+            )
+            if cur.rowcount != 1:
+                exists = cur.execute(
+                    "SELECT 1 FROM sessions WHERE id = ?", (ev.session_id,)
+                ).fetchone()
+                item.error = (StaleSessionError if exists else SessionGoneError)(ev.session_id)
+            else:
                 cur.execute(
                     "INSERT INTO events(session_id, seq, kind, at, data) VALUES (?, ?, ?, ?, ?)",
-                    (event.session_id, event.seq, event.kind, event.at, data),
+                    (ev.session_id, ev.seq, ev.kind, ev.at, item.data),
                 )
-                cur.execute("COMMIT")
-            except StoreError:
-                self._rollback()
+        except sqlite3.Error as exc:
+            if not self._conn.in_transaction:
                 raise
-            except sqlite3.Error as exc:
-                self._rollback()
-                raise self._failed(exc) from exc
-            except BaseException:
-                self._rollback()
-                raise
-            self._write_failed = None
+            item.error = self._failed(exc)
+        if item.error is None:
+            cur.execute("RELEASE append")
+            return True
+        cur.execute("ROLLBACK TO append")
+        cur.execute("RELEASE append")
+        return False
 
     def events(self, session_id: str) -> list[EventRecord]:
         return self._events(
