@@ -33,10 +33,12 @@ api_call(In, Out) :- api_call(In, 10, Out).
 
 %! api_call(+RequestText, +Seconds, -ResponseText) is det.
 api_call(In, Limit, Out) :-
-    catch(( call_with_time_limit(Limit,
+    catch(( scene_memo_start,
+            call_with_time_limit(Limit,
                call_with_inference_limit(handle_text(In, Resp), 400 000 000, LR)),
             ( LR == inference_limit_exceeded -> throw(recover_error(limit, "inference limit exceeded")) ; true ) ),
           E, error_response(E, Resp)),
+    scene_memo_stop,
     jsonify(Resp, J),
     atom_json_dict(Text, J, [width(0), as(string)]),
     ascii_only(Text, Out).

@@ -33,6 +33,8 @@ a transaction so a failed or interrupted update leaves nothing behind.
             session_robot_at/2,       % +S, -At
             event_at/3,               % ?S, ?ActionEvent, ?RobotAtBefore
             event_scene/4,            % +S, +ObsE, +At, -Scene
+            scene_memo_start/0,
+            scene_memo_stop/0,
             event_count/2,            % +S, -N
             session_history/2,        % +S, -Actions
             event/4,                  % ?S, ?E, ?Kind, ?Seq
@@ -199,10 +201,36 @@ event_scene(S, E, Scene) :-
     session_robot_at(S, At),
     event_scene(S, E, At, Scene).
 event_scene(S, E, At, Scene) :-
+    (   atom(S), atom(E), nb_current(recover_scene_memo, Memo), is_list(Memo)
+    ->  (   memberchk(m(S, E, Objs, Rels, Sts, Held), Memo)
+        ->  Scene = scene(Objs, Rels, Sts, Held, At)
+        ;   derive_scene(S, E, At, Scene),
+            Scene = scene(Objs, Rels, Sts, Held, _),
+            b_setval(recover_scene_memo, [m(S, E, Objs, Rels, Sts, Held)|Memo])
+        )
+    ;   derive_scene(S, E, At, Scene)
+    ).
+
+%  The scene of event E, derived from its facts.  A step needs the scenes of
+%  the same two events several times (binding products, the event rules, the
+%  projection), so within one request they are derived once: recover.pl's
+%  request entry starts an empty memo (scene_memo_start/0) and ends it
+%  (scene_memo_stop/0).  An event's facts are complete when it is recorded and
+%  never change afterwards, so a memo of one request cannot go stale; outside a
+%  request (no memo) every call derives the scene afresh.
+derive_scene(S, E, At, Scene) :-
     findall(_{id:Id, class:C, states:Sts},
             ( has_object(S, E, Id, C), findall(St, has_obj_state(S, E, Id, St), Sts) ), Os),
     findall([A,P,B], has_triple(S, E, A, P, B), Ts),
     scene_from_observation(_{objects:Os, triples:Ts}, At, Scene).
+
+%! scene_memo_start is det.
+%! scene_memo_stop is det.
+%  Start and end the per-request memo of event_scene/4.  The memo is a
+%  backtrackable global variable: what a failed or rolled-back branch derived
+%  is forgotten with it.
+scene_memo_start :- b_setval(recover_scene_memo, []).
+scene_memo_stop :- b_setval(recover_scene_memo, off).
 
 %! current_scene(+S, -Scene) is det.
 current_scene(S, Scene) :-
