@@ -203,11 +203,24 @@ put_rel(scene(Ob,R0,S,H,A), Sub, P, Obj, scene(Ob,R,S,H,A)) :-
 
 %! remove_rels_of(+Scene0, +Id, -Scene) is det.
 %  Forget where Id stands and what it is near (it is being moved).
+%  (A plain recursion rather than exclude/3 with a closure: the projection
+%  moves objects at every step, and the meta-call per relation was its cost.)
 remove_rels_of(scene(Ob,R0,S,H,A), Id, scene(Ob,R,S,H,A)) :-
-    exclude(rel_mentions_placement(Id), R0, R).
-rel_mentions_placement(Id, r(Id,_,_)).
-rel_mentions_placement(Id, r(_,near,Id)).
-rel_mentions_placement(Id, r(_,blocking,Id)).
+    drop_placement(R0, Id, R).
+
+drop_placement([], _, []).
+drop_placement([E|T], Id, Out) :-
+    (   rel_mentions_placement(Id, E)
+    ->  Out = Out1
+    ;   Out = [E|Out1]
+    ),
+    drop_placement(T, Id, Out1).
+
+rel_mentions_placement(Id, r(X,P,Y)) :-
+    (   X == Id
+    ->  true
+    ;   Y == Id, ( P == near -> true ; P == blocking )
+    ).
 
 set_held(scene(O,R,S,_,A), H, scene(O,R,S,H,A)).
 set_at(scene(O,R,S,H,_), A, scene(O,R,S,H,A)).
