@@ -251,9 +251,9 @@ class SQLiteStore:
         except sqlite3.Error as exc:
             self._rollback()
             failed = self._failed(exc)
-            for item in batch:
+            for item in batch:  # one exception object per caller: each raises its own
                 if item.error is None:
-                    item.error = failed
+                    item.error = StoreWriteError(str(failed))
         except BaseException as exc:  # an interrupt: nothing of the batch is committed
             self._rollback()
             for item in batch:
