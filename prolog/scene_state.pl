@@ -77,26 +77,8 @@ has_state(scene(_,_,Sts,_,_), Id, S) :-
 
 %! rel(+Scene, ?S, ?P, ?O) is nondet.
 %  A scene-graph edge; the gripper edge is answered from Held.
-%  Relations are kept sorted (scene_from_observation/3 sorts them, put_rel/5
-%  merges, the removals keep the order), so with a known subject only its own
-%  run of the list is read: the same answers in the same order as member/2,
-%  without scanning the relations of every object after it.
 rel(scene(_,_,_,H,_), S, inside, robot_gripper) :- H \== nothing, S = H.
-rel(scene(_,Rels,_,_,_), S, P, O) :-
-    (   atom(S)
-    ->  rels_of(Rels, S, P, O)
-    ;   member(r(S,P,O), Rels)
-    ).
-
-rels_of([r(S0,P0,O0)|T], S, P, O) :-
-    compare(Ord, S0, S),
-    rels_of_(Ord, P0, O0, T, S, P, O).
-rels_of_(<, _, _, T, S, P, O) :- rels_of(T, S, P, O).
-rels_of_(=, P0, O0, T, S, P, O) :-
-    (   T == []
-    ->  P = P0, O = O0
-    ;   ( P = P0, O = O0 ; rels_of(T, S, P, O) )
-    ).
+rel(scene(_,Rels,_,_,_), S, P, O) :- member(r(S,P,O), Rels).
 
 %! obj_prop(+Scene, +Id, ?Prop) is nondet.
 %  Id's class has physical property Prop in OntoThor.

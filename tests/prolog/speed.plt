@@ -1,7 +1,8 @@
 /*  plunit: the per-step shortcuts of prolog/ keep every answer as it was.
 
-    - scene_state:rel/4 with a known subject reads only that subject's run of
-      the sorted relations: it must give member/2's answers in member/2's order;
+    - scene_state:rel/4 (kept a plain member/2: a sorted-run scan cost more
+      inferences than it saved) answers every edge, in order, also after the
+      projection's put_rel/5 and remove_rels_of/3 (now a plain recursion);
     - world:event_scene/4 derives an event's scene once per request (a memo
       that api_call/3 starts and ends): outside a request nothing is memoised,
       and a memoised scene equals a freshly derived one.
