@@ -24,9 +24,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 def main(argv: list[str]) -> int:
     out_path = argv[0]
-    import recover.bridge as bridge
+    from recover import bridge
 
-    original = bridge._Engine.call  # noqa: SLF001 - the one place requests pass
+    original = bridge._Engine.call
     fh = open(out_path, "w", encoding="utf-8")  # noqa: SIM115 - closed below
 
     def call(self: Any, request_text: str, seconds: float) -> str:
@@ -35,7 +35,7 @@ def main(argv: list[str]) -> int:
             fh.write(json.dumps([request_text, answer]) + "\n")
         return answer
 
-    bridge._Engine.call = call  # type: ignore[method-assign]  # noqa: SLF001
+    bridge._Engine.call = call  # type: ignore[method-assign]
     try:
         if len(argv) >= 3 and argv[1] == "--http-episodes":
             sys.path.insert(0, str(REPO / "bench"))

@@ -19,7 +19,6 @@ append, and commits per append where the store counts them.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import statistics
@@ -40,15 +39,15 @@ def load_store_module(repo: Path, name: str) -> Any:
         del sys.modules[k]
     sys.path.insert(0, str(repo / "service"))
     try:
-        import recover.store as store_mod  # noqa: PLC0415
+        import recover.store as store_mod
 
         return store_mod
     finally:
         sys.path.remove(str(repo / "service"))
         mine = {k: v for k, v in sys.modules.items() if k == "recover" or k.startswith("recover.")}
-        for k in mine:
+        for k, module in mine.items():
             del sys.modules[k]
-            sys.modules[f"{name}:{k}"] = mine[k]
+            sys.modules[f"{name}:{k}"] = module
         sys.modules.update(saved)
 
 

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 from recover.settings import Settings
 from recover.store import (
     EventRecord,
@@ -65,11 +64,11 @@ def _queued_behind_the_lock(store: SQLiteStore, jobs: dict[str, tuple[EventRecor
 
     threads = [threading.Thread(target=run, args=(name, ev, exp))
                for name, (ev, exp) in jobs.items()]
-    with store._lock:  # noqa: SLF001 - the test holds the writer to form one batch
+    with store._lock:
         for t in threads:
             t.start()
         deadline = time.monotonic() + 30
-        while len(store._queue) < len(jobs):  # noqa: SLF001
+        while len(store._queue) < len(jobs):
             assert time.monotonic() < deadline, "the appends did not queue up"
             time.sleep(0.001)
     for t in threads:
@@ -168,7 +167,7 @@ def test_a_batch_that_cannot_commit_fails_every_append_and_keeps_nothing(
     store = SQLiteStore(tmp_path / "g.db")
     for sid in ("a", "b"):
         store.create_session(_rec(sid))
-    store._conn.close()  # noqa: SLF001 - a connection that cannot write any more
+    store._conn.close()
     outcome = _queued_behind_the_lock(store, {"a": (_ev("a", 1), 0), "b": (_ev("b", 1), 0)})
     assert all(isinstance(v, StoreWriteError) for v in outcome.values()), outcome
     assert _on_disk(tmp_path / "g.db", "a") == [] and _on_disk(tmp_path / "g.db", "b") == []
@@ -206,7 +205,7 @@ def test_synchronous_is_full_by_default_and_normal_on_request(tmp_path: Path) ->
         store = (open_store(tmp_path / "d.db") if given is None
                  else open_store(tmp_path / "d.db", synchronous=given))  # type: ignore[arg-type]
         assert isinstance(store, SQLiteStore)
-        assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == want  # noqa: SLF001
+        assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == want
         store.close()
     with pytest.raises(ValueError):
         SQLiteStore(tmp_path / "d.db", synchronous="OFF; DROP TABLE x")  # type: ignore[arg-type]
@@ -224,11 +223,10 @@ def test_the_setting_reads_the_environment_and_refuses_other_values(
 
 def test_the_app_opens_its_store_with_the_setting(tmp_path: Path) -> None:
     from fastapi.testclient import TestClient
-
     from recover.api.app import create_app
 
     settings = Settings(db=str(tmp_path / "app.db"), db_synchronous="NORMAL")
     with TestClient(create_app(settings)) as client:
         store = client.app.state.store  # type: ignore[attr-defined]
         assert isinstance(store, SQLiteStore) and store.synchronous == "NORMAL"
-        assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == 1  # noqa: SLF001
+        assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == 1

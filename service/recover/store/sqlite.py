@@ -40,7 +40,6 @@ from recover.store.base import (
     SessionGoneError,
     SessionRecord,
     StaleSessionError,
-    StoreError,
     StoreWriteError,
     dumps,
     event_or_none,
