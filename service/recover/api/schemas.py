@@ -21,7 +21,8 @@ from __future__ import annotations
 from datetime import datetime, timezone
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictStr, computed_field, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr, computed_field,
+                      model_validator)
 
 from recover.sessions.modes import ModeName as Mode  # the one list of modes
 
@@ -32,6 +33,19 @@ Triple = Annotated[
     tuple[StrictStr, StrictStr, StrictStr],
     Field(description="[subject, relation, object], e.g. ['mug_1', 'on_top_of', 'countertop_1']"),
 ]
+
+
+#: ``seq`` of a step or an observation (DESIGN §5, README "Idempotent retries").
+SEQ_DESCRIPTION = (
+    "Optional: the sequence number this request expects to get in the session's event log "
+    "(1 for the first step or observation after POST /v1/sessions, then 2, 3, …; steps and "
+    "observations share one count, the `seq` of the session's timeline and of GET …/events). "
+    "Sending it makes a retry safe: the same `seq` with the same body again returns the "
+    "stored answer (nothing is judged or logged twice); the same `seq` with another body, or "
+    "a `seq` beyond the next one, is 409 `seq_mismatch` with the session's current `seq` and "
+    "`step` in `details`. Without it the request is judged as the next event.")
+Seq = Annotated[StrictInt | None, Field(ge=1, le=2**62,
+                                         description=SEQ_DESCRIPTION, examples=[1])]
 
 
 class _In(BaseModel):
@@ -242,6 +256,7 @@ class StepIn(_In):
         default=None, description="Sound label heard (GET /v1/ontology/sounds), or null."
     )
     observation: ObservationIn
+    seq: Seq = None
 
     model_config = ConfigDict(
         extra="forbid", json_schema_extra={"examples": [e["value"] for e in EXAMPLE_STEPS.values()]}
@@ -253,6 +268,7 @@ class ObservationStepIn(_In):
 
     observation: ObservationIn
     sound: StrictStr | None = None
+    seq: Seq = None
 
     model_config = ConfigDict(
         extra="forbid",

@@ -16,12 +16,22 @@ replays one event at a time with :meth:`_replay_event`).
 
 Requests of one session are serialised by a per-session lock (two robots posting to the
 same session at once would otherwise interleave); different sessions run concurrently and
-meet only in the KB worker thread. Every method here is blocking: routes call it from
+meet only in the KB worker thread. Across processes (``recover serve --workers N``, replicas
+on one PostgreSQL) nothing is shared but the store: any worker serves any session, a worker
+whose KB copy is behind the log replays only the missing events (``store.events_since``),
+and the store's sequence check decides between two workers appending to one session at
+once — the loser drops its copy, catches up and is judged again (:meth:`_judge`).
+
+A request may name the ``seq`` it expects to get in the log (DESIGN §5): a retry of a request
+that was already logged is answered from the log (``store.event_at``), compared by the
+SHA-256 of its canonical, validated form stored in the event (:func:`request_digest`). Every method here is blocking: routes call it from
 FastAPI's thread pool, never on the event loop.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
 import threading
 import time
@@ -72,6 +82,46 @@ def _kb_unchanged(exc: BaseException | None) -> bool:
         exc = exc.__cause__
         seen += 1
     return False
+
+
+#: Rounds of judge-and-append a request gets when other workers keep appending to its
+#: session first (each round catches up with the log); past them: 503 ``contended``.
+APPEND_ATTEMPTS = 4
+
+#: The key of the request digest in a logged event's data.
+REQUEST_DIGEST_KEY = "request_sha256"
+
+
+def canonical_request(kind: str, action: Any, action_success: bool | None, sound: str | None,
+                      observation: Any) -> str:
+    """The canonical JSON text of a validated request (its ``seq`` left out).
+
+    Why validated: ``"pick_up(mug_1)"`` and ``{"name": "pick_up", "args": ["mug_1"]}`` are
+    one request, and so are an observation and its ``{"thor": …}`` form: the retry of a
+    request must match its original whichever spelling the client used."""
+    return json.dumps({"kind": kind, "action": action, "action_success": action_success,
+                       "sound": sound, "observation": observation},
+                      sort_keys=True, ensure_ascii=True, separators=(",", ":"))
+
+
+def request_digest(inp: StepInput) -> str:
+    """SHA-256 of :func:`canonical_request` (stored in the event, compared on a retry)."""
+    act = inp.action.to_dict() if inp.action is not None else None
+    text = canonical_request(inp.kind, act, inp.action_success, inp.sound, inp.observation)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
+
+
+def logged_digest(event: EventRecord) -> str:
+    """The digest stored with ``event``; for an event logged before digests were stored,
+    the digest of the request as logged (the same unless a product binding renamed an id
+    of its action)."""
+    stored = event.data.get(REQUEST_DIGEST_KEY)
+    if isinstance(stored, str):
+        return stored
+    d = event.data
+    text = canonical_request(event.kind, d.get("action"), d.get("action_success"),
+                             d.get("sound"), d.get("observation"))
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 class SessionService:
@@ -136,7 +186,9 @@ class SessionService:
                 call_kb("replay", self.kb.create_session, rec.id, humans=doc["humans"],
                         success=doc["task"].get("success"), observation=doc.get("observation"))
                 at = 0
-            for event in self.store.events(rec.id):
+            # Only the events after ``at`` are read (another worker or replica appended them),
+            # never the whole log again: catching up costs what is missing, not the history.
+            for event in self.store.events_since(rec.id, at):
                 if event.seq <= at:
                     continue
                 if event.seq > rec.seq:  # appended since ``rec`` was read: not ours to judge
@@ -187,11 +239,14 @@ class SessionService:
                         sid, event.seq, logged, now)
 
     # -- store append -------------------------------------------------------------------------
-    def _append(self, rec: SessionRecord, kind: str, outcome: StepOutcome) -> None:
-        """Log the judged request with its verdict and the next state (before answering);
-        the KB now reflects the log up to the new event."""
+    def _append(self, rec: SessionRecord, kind: str, outcome: StepOutcome,
+                digest: str) -> None:
+        """Log the judged request with its verdict, the digest of the request and the next
+        state (before answering); the KB now reflects the log up to the new event."""
         seq = rec.seq + 1
-        event = EventRecord(rec.id, seq, kind, time.time(), outcome.event_data)
+        data = dict(outcome.event_data)
+        data[REQUEST_DIGEST_KEY] = digest
+        event = EventRecord(rec.id, seq, kind, time.time(), data)
         self.store.append_event(event, state=outcome.state, expected_seq=rec.seq)
         self._live[rec.id] = seq
 
@@ -257,55 +312,107 @@ class SessionService:
         sound = self.check.sound(body.sound)
         observation = self.check.observation(body.observation, where="body.observation")
         return self._judge(sid, StepInput("step", action, body.action_success, sound,
-                                          observation))
+                                          observation), body.seq)
 
     def observe(self, sid: str, body: schemas.ObservationStepIn) -> dict[str, Any]:
         """POST /v1/sessions/{id}/observations."""
         sound = self.check.sound(body.sound)
         observation = self.check.observation(body.observation, where="body.observation")
-        return self._judge(sid, StepInput("observation", None, None, sound, observation))
+        return self._judge(sid, StepInput("observation", None, None, sound, observation),
+                           body.seq)
 
-    def _judge(self, sid: str, inp: StepInput) -> dict[str, Any]:
-        """Lock, catch up, judge (the pipeline), append; the error paths keep the KB a
-        faithful cache of the log."""
+    def _judge(self, sid: str, inp: StepInput, seq: int | None = None) -> dict[str, Any]:
+        """Lock, check ``seq``, catch up, judge (the pipeline), append.
+
+        Several workers (processes) and replicas serve any session; the per-session lock
+        serialises only this process's requests, so two workers may judge the same session
+        at once. The store's sequence check lets one append win; the loser gets
+        :class:`StaleSessionError`, drops its KB copy of the session (which recorded an
+        event the log does not have), and starts over from the new log: a request with a
+        ``seq`` is then answered from the log if the winner was the same request (a retry
+        that raced its original), else refused with 409; one without is caught up and
+        judged again from the new state. At most :data:`APPEND_ATTEMPTS` rounds, then 503
+        ``contended`` with Retry-After (nothing of this request was logged). The error paths
+        keep the KB a faithful cache of the log.
+        """
         t0 = time.perf_counter()
+        digest = request_digest(inp)
+        for attempt in range(1, APPEND_ATTEMPTS + 1):
+            with self._lock(sid):
+                rec = self._record(sid)
+                if seq is not None and seq != rec.seq + 1:
+                    return self._answer_again(rec, inp, seq, digest)
+                self._ensure_live(rec)
+                try:
+                    outcome = self._judge_once(rec, inp, t0, digest)
+                except StaleSessionError:
+                    log.info("session %s: another worker appended first (attempt %d of %d)",
+                             sid, attempt, APPEND_ATTEMPTS)
+                    continue
+            self.metrics.verdict(inp.kind, outcome.failures, outcome.recovery,
+                                 outcome.usage.public() if outcome.usage else None,
+                                 outcome.latency_ms / 1000.0)
+            return outcome.verdict
+        raise ServiceUnavailable(
+            f"the session was changed by other requests {APPEND_ATTEMPTS} times while this "
+            "one was judged; nothing of it was logged: retry", code="contended",
+            details={"session_id": sid, "attempts": APPEND_ATTEMPTS},
+            headers={"Retry-After": "1"})
+
+    def _judge_once(self, rec: SessionRecord, inp: StepInput, t0: float,
+                    digest: str) -> StepOutcome:
+        """One judgement of ``inp`` against ``rec`` (the caller holds the lock and has
+        caught the KB up); :class:`StaleSessionError` when another writer appended first."""
+        sid = rec.id
         recorded = False  # the KB recorded the event: a failure now leaves it ahead
 
         def on_verdict() -> None:
             nonlocal recorded
             recorded = True
 
-        with self._lock(sid):
-            rec = self._record(sid)
-            self._ensure_live(rec)
-            try:
-                outcome = self.pipeline.judge(rec, inp, t0, on_verdict)
-                self._append(rec, inp.kind, outcome)
-            except SessionGoneError as exc:
+        try:
+            outcome = self.pipeline.judge(rec, inp, t0, on_verdict)
+            self._append(rec, inp.kind, outcome, digest)
+        except SessionGoneError as exc:
+            self._forget(sid)
+            raise SessionNotFound(sid) from exc
+        except StaleSessionError:
+            # The KB holds this request's event, which the log does not: drop the copy;
+            # the next attempt replays the log (the winner's event included).
+            self._forget(sid)
+            raise
+        except BaseException as exc:
+            # The KB may hold an event the log does not: rebuild it from the log next
+            # time — unless the KB refused the request itself (its transaction rolled
+            # back, its state is the log's), which must not cost a full replay.
+            if recorded or not _kb_unchanged(exc):
                 self._forget(sid)
-                raise SessionNotFound(sid) from exc
-            except StaleSessionError as exc:
-                self._forget(sid)
-                raise Conflict(
-                    "the session was changed by another request; fetch it and retry",
-                    details={"session_id": sid},
-                ) from exc
-            except BaseException as exc:
-                # The KB may hold an event the log does not: rebuild it from the log next
-                # time — unless the KB refused the request itself (its transaction rolled
-                # back, its state is the log's), which must not cost a full replay.
-                if recorded or not _kb_unchanged(exc):
-                    self._forget(sid)
-                raise
-        self.metrics.verdict(inp.kind, outcome.failures, outcome.recovery,
-                             outcome.usage.public() if outcome.usage else None,
-                             outcome.latency_ms / 1000.0)
-        return outcome.verdict
+            raise
+        return outcome
+
+    def _answer_again(self, rec: SessionRecord, inp: StepInput, seq: int,
+                      digest: str) -> dict[str, Any]:
+        """A request whose ``seq`` is not the next one: the stored answer when the event
+        at ``seq`` is this very request (a retry), else 409 ``seq_mismatch``."""
+        event = self.store.event_at(rec.id, seq) if seq <= rec.seq else None
+        if event is not None and event.kind == inp.kind and logged_digest(event) == digest:
+            log.info("session %s: seq %d answered from the log (a retry)", rec.id, seq)
+            verdict: dict[str, Any] = event.data["verdict"]
+            return verdict
+        if seq > rec.seq:
+            why = (f"seq {seq} is ahead of the session: the next request is seq "
+                   f"{rec.seq + 1}")
+        else:
+            why = (f"seq {seq} is already taken by another request: the next request is seq "
+                   f"{rec.seq + 1}")
+        raise Conflict(why, code="seq_mismatch", details={
+            "session_id": rec.id, "seq": seq, "current_seq": rec.seq,
+            "expected_seq": rec.seq + 1, "step": rec.state["steps"]})
 
     def _previous_observation(self, rec: SessionRecord) -> dict[str, Any] | None:
-        events = self.store.events(rec.id) if rec.seq else []
-        if events:
-            obs: dict[str, Any] | None = events[-1].data.get("observation")
+        last = self.store.event_at(rec.id, rec.seq) if rec.seq else None
+        if last is not None:
+            obs: dict[str, Any] | None = last.data.get("observation")
             return obs
         initial: dict[str, Any] | None = rec.doc.get("observation")
         return initial
