@@ -27,7 +27,7 @@ from typing import Any, TextIO
 
 from recover.sessions.modes import Mode
 
-__all__ = ["main"]
+__all__ = ["main", "serve_app"]
 
 TICK, CROSS = "✓", "✗"
 
@@ -73,21 +73,98 @@ def _positive(text: str) -> int:
 
 
 # ---------------------------------------------------------------------------- serve
-def _serve(args: argparse.Namespace) -> int:
-    import uvicorn
+#: Set by ``recover serve`` for its worker processes: the supervisor's pid (a worker whose
+#: supervisor is gone stops, see :func:`_die_with_supervisor`).
+_SUPERVISOR_ENV = "RECOVER_SERVE_SUPERVISOR_PID"
 
+
+def _serve_workers(args: argparse.Namespace, settings: Any) -> int:
+    """How many worker processes: ``--workers``, else ``RECOVER_WORKERS``, else one per core.
+
+    ``RECOVER_DB=:memory:`` is one database per process: two workers would be two services
+    that do not know each other's sessions, so asking for more than one is refused (a
+    CLIError: one line, exit 2) and the per-core default becomes 1."""
+    from recover.settings import default_workers
+
+    asked = args.workers if args.workers is not None else settings.workers
+    if settings.db == ":memory:":
+        if asked is not None and asked > 1:
+            raise CLIError(f"--workers {asked} needs a database the workers share, and "
+                           "RECOVER_DB=:memory: is private to each process: set RECOVER_DB to "
+                           "a file or a postgresql:// URL, or run one worker")
+        return 1
+    return asked if asked is not None else default_workers()
+
+
+def _die_with_supervisor() -> None:
+    """In a worker process: stop when the ``recover serve`` supervisor dies.
+
+    uvicorn's workers outlive a supervisor killed with SIGKILL and would keep the port and
+    serve on; a killed server must be gone as a whole, like a one-process one. On Linux the
+    kernel kills the worker with its parent (``PR_SET_PDEATHSIG``); elsewhere a thread
+    watches the parent pid."""
+    import signal
+    import threading
+
+    expected = int(os.environ.get(_SUPERVISOR_ENV, "0") or 0)
+    if not expected:
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGKILL, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
+            if os.getppid() != expected:  # it died before the call
+                os._exit(1)
+            return
+    except (OSError, AttributeError):
+        pass
+
+    def watch() -> None:
+        import time
+
+        while os.getppid() == expected:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="supervisor-watch", daemon=True).start()
+
+
+def serve_app() -> Any:
+    """The app of one ``recover serve --workers N`` worker (uvicorn's ``factory=True``
+    import string ``recover_client.cli:serve_app``): settings from the environment, which
+    the supervisor's workers inherit; each worker starts its own knowledge base (Prolog)."""
     from recover.api.app import create_app
     from recover.settings import get_settings
 
+    _die_with_supervisor()
+    return create_app(get_settings())
+
+
+def _serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from recover.api.app import check_database, create_app
+    from recover.settings import get_settings
+
     settings = get_settings()
+    workers = _serve_workers(args, settings)
     shown = "localhost" if args.host in ("0.0.0.0", "::") else args.host
     base = f"http://{shown}:{args.port}"
     print(f"RECOVER {base}  ·  playground {base}/docs  ·  session timelines {base}/ui/\n"
-          f"database: {_db_shown(settings.db)}"
+          f"database: {_db_shown(settings.db)}  ·  workers: {workers}"
           f"{'  ·  API key required' if settings.api_key_value() else ''}", flush=True)
-    uvicorn.run(create_app(settings), host=args.host, port=args.port,
-                log_level=args.log_level, access_log=args.access_log,
-                timeout_keep_alive=args.timeout_keep_alive)
+    options: dict[str, Any] = dict(host=args.host, port=args.port, log_level=args.log_level,
+                                   access_log=args.access_log,
+                                   timeout_keep_alive=args.timeout_keep_alive)
+    if workers == 1:
+        uvicorn.run(create_app(settings), **options)
+        return 0
+    # Several processes: uvicorn imports the app in each worker. The database is checked
+    # here once, so that a bad one is one line, not a traceback from every worker.
+    check_database(settings)
+    os.environ[_SUPERVISOR_ENV] = str(os.getpid())
+    uvicorn.run("recover_client.cli:serve_app", factory=True, workers=workers, **options)
     return 0
 
 
@@ -550,6 +627,10 @@ def _parser() -> argparse.ArgumentParser:
                        "prints the playground (/docs) and timeline (/ui/) URLs at startup.")
     s.add_argument("--host", default="127.0.0.1", help="address to listen on")
     s.add_argument("--port", type=_positive, default=8000, help="port to listen on")
+    s.add_argument("--workers", type=_positive, default=None, metavar="N",
+                   help="worker processes, each with its own Prolog; any of them serves any "
+                        "session (default: $RECOVER_WORKERS, else one per core; 1 with "
+                        "RECOVER_DB=:memory:)")
     s.add_argument("--log-level", default="info",
                    choices=["critical", "error", "warning", "info", "debug"], help="log level")
     s.add_argument("--access-log", action=argparse.BooleanOptionalAction, default=True,

@@ -23,7 +23,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from recover.sessions.modes import ModeName as RecoveryMode
 from recover.store import POSTGRES_SCHEMES, url_scheme
 
-__all__ = ["Settings", "get_settings", "RecoveryMode"]
+__all__ = ["Settings", "get_settings", "RecoveryMode", "default_workers"]
 # How a failure is recovered is ``recover.sessions.modes.Mode`` (INTERNALS.md §7): the one
 # list of modes. ``RecoveryMode`` is its Literal, for the ``recovery_mode`` field.
 
@@ -44,6 +44,15 @@ class Settings(BaseSettings):
         description="Where the session event log lives (RECOVER_DB): a SQLite file (the "
         "embedded default), ':memory:' (tests only: lost on exit), or a PostgreSQL URL "
         "postgresql://user:password@host:port/database shared by several replicas.",
+    )
+
+    # --- processes ---------------------------------------------------------------------
+    workers: int | None = Field(
+        default=None, ge=1, le=256,
+        description="Worker processes of `recover serve` (RECOVER_WORKERS; --workers wins), each "
+        "with its own Prolog; any worker serves any session, the database is what they share. "
+        "Unset: one per core (one with RECOVER_DB=:memory:, which is private to a process; "
+        "asking for more than one with it is refused).",
     )
 
     # --- access --------------------------------------------------------------------------
@@ -216,6 +225,15 @@ class Settings(BaseSettings):
     def api_key_value(self) -> str | None:
         """The API key in clear text (None when the API is open)."""
         return self.api_key.get_secret_value() if self.api_key is not None else None
+
+
+def default_workers() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1: the default of
+    ``recover serve --workers``, since each worker is one Prolog and one GIL busy at most."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 @lru_cache(maxsize=1)
