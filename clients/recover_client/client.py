@@ -8,6 +8,17 @@ Usage::
         session = client.create_session({"name": "...", "plan": [...]}, observation=obs)
         verdict = client.step(session["id"], "pick_up(mug_1)", observation=obs2)
 
+**Retries and failover.** Every step and observation carries ``seq``, the number it expects
+to get in the session's event log (the client knows it from the session it created and the
+answers it got, or reads it from the session once). That makes resending it safe: the server
+answers a request it already logged with the stored answer. So the client resends a step on
+a broken connection, on 502/504 (a proxy that lost its replica) and on 503 (after the
+``Retry-After`` the server asked for), a bounded number of times with exponential backoff.
+Given several base URLs (``RecoverClient(["http://a:8000", "http://b:8000"])``) it moves to
+the next one when one cannot be reached. A request that is not idempotent (creating or
+deleting a session) is resent only when it surely did not arrive (the connection was never
+made) or was refused with 503.
+
 Answers are plain dicts described by the ``TypedDict``s below (what the JSON is, with no
 second model layer to keep in step with the server). Errors are exceptions:
 
@@ -31,8 +42,11 @@ would also do, but it is built on another HTTP library and would not raise httpx
 
 from __future__ import annotations
 
+import email.utils
 import os
+import random
 import threading
+import time
 import weakref
 from collections.abc import Mapping, Sequence
 from types import TracebackType
@@ -322,31 +336,79 @@ def _close_at_exit(transport: InProcessTransport) -> None:
         _AT_EXIT_REGISTERED = True
 
 
-class RecoverClient:
-    """Synchronous client for one RECOVER server (or one in-process app).
+#: Statuses that a request may be resent after: 503 (the server refused it and changed
+#: nothing), and for idempotent requests 502/504 (a proxy in front lost the replica).
+_RETRY_ALWAYS = frozenset({503})
+_RETRY_IDEMPOTENT = frozenset({502, 503, 504})
 
-    ``base_url`` defaults to ``$RECOVER_URL`` or ``http://127.0.0.1:8000``; ``app`` runs an
-    ASGI app in-process instead (see the module docstring); ``api_key`` is sent as both
-    ``Authorization: Bearer`` and ``X-API-Key``. Use it as a context manager or call
-    :meth:`close`.
+#: Transport errors after which the request surely never reached a server.
+_NOT_SENT = (httpx.ConnectError, httpx.ConnectTimeout, httpx.PoolTimeout)
+
+
+def _retry_after(response: httpx.Response) -> float | None:
+    """``Retry-After`` in seconds (a number or an HTTP date), or None."""
+    value = response.headers.get("Retry-After")
+    if not value:
+        return None
+    try:
+        return max(0.0, float(value))
+    except ValueError:
+        pass
+    try:
+        when = email.utils.parsedate_to_datetime(value)
+    except (TypeError, ValueError):
+        return None
+    return max(0.0, when.timestamp() - time.time())
+
+
+class RecoverClient:
+    """Synchronous client for RECOVER servers (or one in-process app).
+
+    ``base_url`` is one URL or a list of them (replicas of one service: the client uses the
+    first and moves to the next when one cannot be reached); it defaults to
+    ``$RECOVER_URL`` or ``http://127.0.0.1:8000``. ``app`` runs an ASGI app in-process
+    instead (see the module docstring); ``api_key`` is sent as both ``Authorization:
+    Bearer`` and ``X-API-Key``. ``retries`` bounds the resends of one request (see the
+    module doc), waiting ``backoff_s`` × 2ⁿ (with jitter) or the server's ``Retry-After``,
+    never more than ``max_wait_s`` at a time. ``track_seq=False`` sends no ``seq`` unless a
+    call passes one (then a step is not resent after a broken connection). Use it as a
+    context manager or call :meth:`close`.
     """
 
-    def __init__(self, base_url: str | None = None, *, app: Any = None,
+    def __init__(self, base_url: str | Sequence[str] | None = None, *, app: Any = None,
                  api_key: str | None = None, timeout: float = 60.0,
-                 transport: httpx.BaseTransport | None = None) -> None:
+                 transport: httpx.BaseTransport | None = None, retries: int = 4,
+                 backoff_s: float = 0.2, max_wait_s: float = 10.0,
+                 track_seq: bool = True) -> None:
         headers = {"Accept": "application/json", "User-Agent": "recover-client"}
         if api_key:
             headers["Authorization"] = f"Bearer {api_key}"
             headers["X-API-Key"] = api_key
+        if retries < 0 or backoff_s < 0 or max_wait_s < 0:
+            raise ValueError("retries, backoff_s and max_wait_s must be 0 or more")
         if app is not None:
             if base_url is not None or transport is not None:
                 raise ValueError("pass either base_url/transport or app, not both")
             transport = InProcessTransport(app)
-            self.base_url = "http://recover.in-process"
+            urls = ["http://recover.in-process"]
+        elif base_url is None or isinstance(base_url, str):
+            urls = [(base_url or os.environ.get("RECOVER_URL") or DEFAULT_URL)]
         else:
-            self.base_url = (base_url or os.environ.get("RECOVER_URL") or DEFAULT_URL).rstrip("/")
-        self._http = httpx.Client(base_url=self.base_url, headers=headers, timeout=timeout,
-                                  transport=transport)
+            urls = [str(u) for u in base_url]
+            if not urls:
+                raise ValueError("base_url: give at least one URL")
+        self.base_urls: list[str] = [u.rstrip("/") for u in urls]
+        self._current = 0
+        self.retries, self.backoff_s, self.max_wait_s = retries, backoff_s, max_wait_s
+        self.track_seq = track_seq
+        self._seq: dict[str, int] = {}  # session id -> the last event seq known
+        self._seq_lock = threading.Lock()
+        self._http = httpx.Client(headers=headers, timeout=timeout, transport=transport)
+
+    @property
+    def base_url(self) -> str:
+        """The URL requests go to now (the first of ``base_urls`` until it fails)."""
+        return self.base_urls[self._current]
 
     # -- lifecycle --------------------------------------------------------------------------
     def close(self) -> None:
@@ -361,14 +423,44 @@ class RecoverClient:
         self.close()
 
     # -- plumbing ---------------------------------------------------------------------------
+    def _wait(self, attempt: int, server_says: float | None = None) -> None:
+        backoff = self.backoff_s * (2 ** attempt) * random.uniform(0.5, 1.0)
+        time.sleep(min(self.max_wait_s, max(backoff, server_says or 0.0)))
+
     def _request(self, method: str, path: str, *, json: Any = None,
-                 params: Mapping[str, Any] | None = None) -> httpx.Response:
-        try:
-            response = self._http.request(method, path, json=json, params=params)
-        except httpx.TransportError as exc:
-            raise TransportError(f"{method} {path}: {type(exc).__name__}: {exc}") from exc
-        _raise_for(response)
-        return response
+                 params: Mapping[str, Any] | None = None,
+                 idempotent: bool | None = None) -> httpx.Response:
+        """Send one request, resending it as the module doc says (bounded).
+
+        ``idempotent`` defaults to True for GET: a request that may be sent twice (a GET,
+        a step with its ``seq``)."""
+        if idempotent is None:
+            idempotent = method == "GET"
+        retry_statuses = _RETRY_IDEMPOTENT if idempotent else _RETRY_ALWAYS
+        attempt = 0
+        while True:
+            url = self.base_urls[self._current] + path
+            try:
+                response = self._http.request(method, url, json=json, params=params)
+            except httpx.TransportError as exc:
+                resend = idempotent or isinstance(exc, _NOT_SENT)
+                if not resend or attempt >= self.retries:
+                    raise TransportError(
+                        f"{method} {path}: {type(exc).__name__}: {exc}") from exc
+                failed = self._current
+                self._current = (self._current + 1) % len(self.base_urls)
+                if self._current == 0 or failed == self._current:
+                    self._wait(attempt)  # every URL tried once more: back off first
+                attempt += 1
+                continue
+            if response.status_code in retry_statuses and attempt < self.retries:
+                if response.status_code != 503 and len(self.base_urls) > 1:
+                    self._current = (self._current + 1) % len(self.base_urls)
+                self._wait(attempt, _retry_after(response))
+                attempt += 1
+                continue
+            _raise_for(response)
+            return response
 
     def _json(self, method: str, path: str, **kw: Any) -> Any:
         return self._request(method, path, **kw).json()
@@ -378,6 +470,46 @@ class RecoverClient:
         from urllib.parse import quote
 
         return quote(session_id, safe="")
+
+    # -- seq ----------------------------------------------------------------------------------
+    def _known_seq(self, session_id: str) -> int:
+        """The last event seq of a session: remembered, else read from the session."""
+        with self._seq_lock:
+            known = self._seq.get(session_id)
+        if known is None:
+            self.get_session(session_id)  # remembers it
+            with self._seq_lock:
+                known = self._seq.get(session_id, 0)
+        return known
+
+    def _remember_seq(self, session_id: str, seq: int | None) -> None:
+        with self._seq_lock:
+            if seq is None:
+                self._seq.pop(session_id, None)
+            else:
+                self._seq[session_id] = seq
+
+    def _post_event(self, session_id: str, what: str, body: dict[str, Any],
+                    seq: int | None) -> Verdict:
+        """POST a step or an observation with its ``seq`` (resent safely, see the module
+        doc); the next one is ``seq + 1`` once it is answered."""
+        if seq is None and self.track_seq:
+            seq = self._known_seq(session_id) + 1
+        if seq is not None:
+            body["seq"] = seq
+        try:
+            result: Verdict = self._json(
+                "POST", f"/v1/sessions/{self._sid(session_id)}/{what}", json=body,
+                idempotent=seq is not None)
+        except Conflict:
+            self._remember_seq(session_id, None)  # the session moved on: read it again
+            raise
+        except (TransportError, ServerError):
+            self._remember_seq(session_id, None)  # logged or not: the server knows
+            raise
+        if seq is not None:
+            self._remember_seq(session_id, seq)
+        return result
 
     # -- health -------------------------------------------------------------------------------
     def healthz(self) -> dict[str, Any]:
@@ -411,6 +543,7 @@ class RecoverClient:
         if mode is not None:
             body["mode"] = mode
         result: Session = self._json("POST", "/v1/sessions", json=body)
+        self._remember_seq(result["id"], 0)  # a new session's log is empty
         return result
 
     def list_sessions(self, *, limit: int = 50, offset: int = 0) -> dict[str, Any]:
@@ -422,6 +555,8 @@ class RecoverClient:
     def get_session(self, session_id: str) -> SessionDetail:
         """GET /v1/sessions/{id}: task, plan, timeline, recoveries, cost."""
         result: SessionDetail = self._json("GET", f"/v1/sessions/{self._sid(session_id)}")
+        timeline = result.get("timeline") or []
+        self._remember_seq(session_id, max((int(e["seq"]) for e in timeline), default=0))
         return result
 
     def events(self, session_id: str) -> list[dict[str, Any]]:
@@ -433,30 +568,31 @@ class RecoverClient:
     def delete_session(self, session_id: str) -> None:
         """DELETE /v1/sessions/{id}."""
         self._request("DELETE", f"/v1/sessions/{self._sid(session_id)}")
+        self._remember_seq(session_id, None)
 
     # -- steps ------------------------------------------------------------------------------
     def step(self, session_id: str, action: ActionLike, *, observation: Mapping[str, Any],
-             action_success: bool | None = None, sound: str | None = None) -> Verdict:
-        """POST /v1/sessions/{id}/steps: the verdict on an executed action."""
+             action_success: bool | None = None, sound: str | None = None,
+             seq: int | None = None) -> Verdict:
+        """POST /v1/sessions/{id}/steps: the verdict on an executed action.
+
+        ``seq`` (default: the next one this client knows of) makes a resend safe."""
         body: dict[str, Any] = {"action": action_payload(action),
                                 "observation": dict(observation)}
         if action_success is not None:
             body["action_success"] = action_success
         if sound is not None:
             body["sound"] = sound
-        result: Verdict = self._json("POST", f"/v1/sessions/{self._sid(session_id)}/steps",
-                                     json=body)
-        return result
+        return self._post_event(session_id, "steps", body, seq)
 
     def observe(self, session_id: str, observation: Mapping[str, Any], *,
-                sound: str | None = None) -> Verdict:
-        """POST /v1/sessions/{id}/observations: a verdict without an action."""
+                sound: str | None = None, seq: int | None = None) -> Verdict:
+        """POST /v1/sessions/{id}/observations: a verdict without an action (``seq`` as
+        for :meth:`step`)."""
         body: dict[str, Any] = {"observation": dict(observation)}
         if sound is not None:
             body["sound"] = sound
-        result: Verdict = self._json(
-            "POST", f"/v1/sessions/{self._sid(session_id)}/observations", json=body)
-        return result
+        return self._post_event(session_id, "observations", body, seq)
 
     # -- ontology -------------------------------------------------------------------------
     def failures(self) -> Any:
