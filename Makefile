@@ -21,17 +21,20 @@ CORE  := $(VENV)/.recover-core
 FULL  := $(VENV)/.recover-full
 BROWSER := $(VENV)/.recover-browser
 POSTGRES := $(VENV)/.recover-postgres
+NGINX := $(VENV)/.recover-nginx
 export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export LITELLM_LOCAL_MODEL_COST_MAP := True
 
 .PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean wheel
 .PHONY: setup-postgres
+.PHONY: setup-nginx
 
 setup: $(FULL)
 setup-core: $(CORE)
 setup-browser: $(BROWSER)
 setup-postgres: $(POSTGRES)
+setup-nginx: $(NGINX)
 
 # SWI-Prolog from the OS packages (Debian 12: 9.0.4 -> pyswip; Debian 13: 9.2.9 -> janus-swi),
 # then a venv with the package and its core dependencies only.
@@ -84,6 +87,18 @@ $(POSTGRES): $(CORE)
 	else echo ">> no apt-get: install PostgreSQL yourself, or the PostgreSQL store tests are skipped"; fi
 	@touch $(POSTGRES)
 
+# nginx for the replicated topology's test (tests/scale/test_replicas.py runs docker/nginx.conf
+# in front of two `recover serve` on loopback ports); no service is configured.
+$(NGINX): $(CORE)
+	@if command -v nginx >/dev/null 2>&1 || [ -x /usr/sbin/nginx ]; then :; \
+	elif command -v apt-get >/dev/null 2>&1; then \
+	  echo ">> installing nginx from the OS packages for the replicas test (about a minute)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] && echo "" || echo sudo ); \
+	  { $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq nginx; } \
+	    || echo ">> could not install nginx: the nginx replicas test will be skipped"; \
+	else echo ">> no apt-get: install nginx yourself, or the nginx replicas test is skipped"; fi
+	@touch $(NGINX)
+
 compile: setup-core
 	$(VENV)/bin/recover compile
 
@@ -109,6 +124,8 @@ test-heavy: setup setup-browser compile
 
 # The store suite runs on PostgreSQL too: its server binaries come with the test setup.
 test test-heavy: setup-postgres
+# The replicated topology's test runs the real nginx.
+test test-heavy: setup-nginx
 
 bench: setup
 	$(VENV)/bin/recover bench --json bench/results/symbolic.json --plot bench/results/symbolic.png
