@@ -888,10 +888,13 @@ def micro_report(tmp: Path) -> str:
     ])
 
 
-def run_profile(steps: int, tmp: Path, access_log: bool, client: str = "raw") -> str:
+def run_profile(steps: int, tmp: Path, access_log: bool, client: str = "raw",
+                workers: int | None = None) -> str:
+    """The per-layer profile; ``workers`` must stay 1 (or None for a serve without the
+    option): the probes are installed in this one process, not in spawned workers."""
     out = tmp / "probes.json"
     server = Server(db=str(tmp / "profile.db"), log_file=tmp / "profile-server.log",
-                    access_log=access_log,
+                    access_log=access_log, workers=workers,
                     prefix=[sys.executable, str(Path(__file__).resolve()), "--probed-serve",
                             str(out)])
     try:
@@ -995,9 +998,11 @@ def main(argv: list[str] | None = None) -> int:
                 "--profile start servers and cannot be combined with it")
 
     _log(f"http_bench: {_load()}")
-    serve_workers = args.workers  # what is passed to recover serve
-    if args.workers is not None and not serve_supports("--workers"):
-        if args.workers > 1:
+    # What is passed to recover serve. A serve that has --workers defaults to one worker per
+    # core: the bench passes 1 unless told otherwise, so that a row says what it measured.
+    serve_workers: int | None = args.workers or 1
+    if not serve_supports("--workers"):
+        if args.workers is not None and args.workers > 1:
             print(f"--workers {args.workers}: unsupported — this recover serve has no "
                   "--workers option (recover serve --help); nothing was run", flush=True)
             return 2
@@ -1053,7 +1058,8 @@ def main(argv: list[str] | None = None) -> int:
             for s in servers:
                 s.stop()
         if args.profile:
-            profile_text = run_profile(args.steps, tmp, args.access_log, args.client)
+            profile_text = run_profile(args.steps, tmp, args.access_log, args.client,
+                                       workers=1 if serve_workers is not None else None)
 
     target = args.url or f"{len(urls)} × recover serve (workers: {args.workers or 1})"
     print(f"RECOVER HTTP bench — {target}; client {args.client}; "

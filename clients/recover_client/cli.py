@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import socket
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any, TextIO
@@ -164,7 +165,22 @@ def _serve(args: argparse.Namespace) -> int:
     # here once, so that a bad one is one line, not a traceback from every worker.
     check_database(settings)
     os.environ[_SUPERVISOR_ENV] = str(os.getpid())
-    uvicorn.run("recover_client.cli:serve_app", factory=True, workers=workers, **options)
+    # uvicorn.run(..., workers=N) as it is, except for one socket option: uvicorn binds the
+    # listening socket itself with protocol 0, so asyncio does not switch Nagle off on the
+    # connections the workers accept (it checks for IPPROTO_TCP), and every small answer
+    # waits for the client's delayed ACK: ~40 ms a request. TCP_NODELAY on the listening
+    # socket is inherited by each accepted connection (Linux, BSD).
+    from uvicorn.supervisors import Multiprocess
+
+    config = uvicorn.Config("recover_client.cli:serve_app", factory=True, workers=workers,
+                            **options)
+    sock = config.bind_socket()
+    if sock.family in (socket.AF_INET, socket.AF_INET6):
+        try:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        except OSError:  # pragma: no cover - a platform without it: correct, only slower
+            pass
+    Multiprocess(config, sockets=[sock]).run()
     return 0
 
 
