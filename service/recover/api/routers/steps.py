@@ -27,7 +27,9 @@ def post_step(
 ) -> dict:
     """Answers before the robot's next action: `status`, the `failures` (class,
     categories, explanation, evidence), the `recovery` (its plan is now the session's
-    remaining plan), `next_action`, `remaining_plan` and `done`."""
+    remaining plan), `next_action`, `remaining_plan` and `done`. With `seq` a resent
+    request gets its stored answer (409 `seq_mismatch` when the seq is taken by another
+    request or ahead of the session)."""
     return service.step(session_id, body)
 
 
