@@ -21,8 +21,9 @@ try:  # a source checkout that was not `pip install -e`d still runs its tests
 except ImportError:  # pragma: no cover
     sys.path[:0] = [str(_HERE.parents[1] / "service"), str(_HERE.parents[1] / "clients")]
 
-from pg_support import pg_server, pg_url  # noqa: E402,F401  (fixtures)
 from scale_support import Serve  # noqa: E402
+
+from pg_support import pg_server, pg_url  # noqa: E402,F401  (fixtures)
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgres"])

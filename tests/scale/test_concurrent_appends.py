@@ -15,7 +15,6 @@ from typing import Any
 
 import httpx
 import pytest
-
 from http_bench import episode
 from scale_support import Serve, logged
 

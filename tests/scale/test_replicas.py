@@ -17,7 +17,6 @@ from typing import Any
 
 import httpx
 import pytest
-
 from scale_support import (
     Nginx,
     Serve,

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import httpx
 import pytest
-
 from http_bench import episode
 from scale_support import Serve, child_env, comparable, logged, reference_verdicts, run_episode
 

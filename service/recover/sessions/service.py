@@ -24,7 +24,9 @@ once — the loser drops its copy, catches up and is judged again (:meth:`_judge
 
 A request may name the ``seq`` it expects to get in the log (DESIGN §5): a retry of a request
 that was already logged is answered from the log (``store.event_at``), compared by the
-SHA-256 of its canonical, validated form stored in the event (:func:`request_digest`). Every method here is blocking: routes call it from
+SHA-256 of its canonical, validated form stored in the event (:func:`request_digest`).
+
+Every method here is blocking: routes call it from
 FastAPI's thread pool, never on the event loop.
 """
 
@@ -52,7 +54,6 @@ from recover.api.validation import MAX_GOAL_LEN, Checker, Vocabulary
 from recover.bridge import PrologError
 from recover.kb import Verdict
 from recover.settings import Settings
-from recover.vocabulary import install_vocabulary
 from recover.store import (
     EventRecord,
     SessionExistsError,
@@ -61,6 +62,7 @@ from recover.store import (
     StaleSessionError,
     Store,
 )
+from recover.vocabulary import install_vocabulary
 
 from . import views
 from .modes import Mode

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Body, Depends, status
 from typing import Annotated
+
+from fastapi import APIRouter, Body, Depends, status
 
 from recover.api import schemas
 from recover.api.deps import Limit, Offset, ServiceDep, SessionId, require_api_key
