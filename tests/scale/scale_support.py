@@ -80,7 +80,9 @@ class Serve:
                 [sys.executable, "-m", "recover_client.cli", "serve", "--host", "127.0.0.1",
                  "--port", str(self.port), "--workers", str(self.workers),
                  "--log-level", "info", "--access-log"],
-                env=child_env(RECOVER_DB=self.db), stdout=log, stderr=subprocess.STDOUT)
+                # unbuffered: the access log is read while the server runs
+                env=child_env(RECOVER_DB=self.db, PYTHONUNBUFFERED="1"), stdout=log,
+                stderr=subprocess.STDOUT)
         try:
             wait_healthy(self.url, self.proc, self.log)
         except BaseException:

@@ -60,7 +60,12 @@ def _strip(verdict: dict[str, Any]) -> dict[str, Any]:
 
 def test_concurrent_requests_without_seq_are_each_logged_once(pair: list[Serve]) -> None:
     """12 observations of one session, from both processes at once: all accepted (a loser
-    of the append race catches up and is judged again), 12 events, each answer logged."""
+    of the append race catches up and is judged again), 12 events, each answer logged.
+
+    All 12 must be accepted, not merely answered: a request in one process loses a round
+    only to an append of the other process (a process's own requests wait for its lock),
+    so 6 requests on the other side make at most 6 lost rounds, under the service's
+    APPEND_ATTEMPTS (8); past it a request would get 503 ``contended``."""
     a, b = pair
     sid, steps = _create(a.url, "cup_1")
     obs = steps[0]["observation"]

@@ -21,7 +21,7 @@ from http_bench import episode
 from scale_support import Serve, child_env, comparable, logged, reference_verdicts, run_episode
 
 from recover.settings import Settings, default_workers
-from recover_client.cli import _serve_workers
+from recover_client.cli import CLIError, _serve_workers
 from recover_client.client import RecoverClient
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -38,6 +38,9 @@ def test_how_many_workers(tmp_path: Path) -> None:
     assert _workers(flag=2, db=db, workers=3) == 2                # --workers wins
     assert _workers(flag=None, db=":memory:") == 1                # private to a process
     assert _workers(flag=1, db=":memory:") == 1
+    for flag, env in ((2, None), (None, 3)):  # asked for, by the flag or RECOVER_WORKERS
+        with pytest.raises(CLIError, match=f"--workers {flag or env} needs a database"):
+            _workers(flag=flag, db=":memory:", workers=env)
 
 
 def test_more_than_one_worker_on_memory_is_refused_in_one_line() -> None:
@@ -48,11 +51,6 @@ def test_more_than_one_worker_on_memory_is_refused_in_one_line() -> None:
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("recover serve: --workers 2 needs a "
                                                    "database the workers share"), done.stderr
-    done = subprocess.run(
-        [sys.executable, "-m", "recover_client.cli", "serve"],
-        env=child_env(RECOVER_DB=":memory:", RECOVER_WORKERS="3"), capture_output=True,
-        text=True, timeout=60)
-    assert done.returncode == 2 and "--workers 3 needs" in done.stderr
 
 
 def _pids(log: Path) -> set[int]:

@@ -88,7 +88,7 @@ def _kb_unchanged(exc: BaseException | None) -> bool:
 
 #: Rounds of judge-and-append a request gets when other workers keep appending to its
 #: session first (each round catches up with the log); past them: 503 ``contended``.
-APPEND_ATTEMPTS = 4
+APPEND_ATTEMPTS = 8
 
 #: The key of the request digest in a logged event's data.
 REQUEST_DIGEST_KEY = "request_sha256"
