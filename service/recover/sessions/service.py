@@ -339,27 +339,30 @@ class SessionService:
         """
         t0 = time.perf_counter()
         digest = request_digest(inp)
-        for attempt in range(1, APPEND_ATTEMPTS + 1):
-            with self._lock(sid):
+        # The lock is held across the attempts: this process's other requests of the
+        # session wait their turn instead of overtaking a request that lost a round.
+        with self._lock(sid):
+            for attempt in range(1, APPEND_ATTEMPTS + 1):
                 rec = self._record(sid)
                 if seq is not None and seq != rec.seq + 1:
                     return self._answer_again(rec, inp, seq, digest)
                 self._ensure_live(rec)
                 try:
                     outcome = self._judge_once(rec, inp, t0, digest)
+                    break
                 except StaleSessionError:
                     log.info("session %s: another worker appended first (attempt %d of %d)",
                              sid, attempt, APPEND_ATTEMPTS)
-                    continue
-            self.metrics.verdict(inp.kind, outcome.failures, outcome.recovery,
-                                 outcome.usage.public() if outcome.usage else None,
-                                 outcome.latency_ms / 1000.0)
-            return outcome.verdict
-        raise ServiceUnavailable(
-            f"the session was changed by other requests {APPEND_ATTEMPTS} times while this "
-            "one was judged; nothing of it was logged: retry", code="contended",
-            details={"session_id": sid, "attempts": APPEND_ATTEMPTS},
-            headers={"Retry-After": "1"})
+            else:
+                raise ServiceUnavailable(
+                    f"the session was changed by other requests {APPEND_ATTEMPTS} times while "
+                    "this one was judged; nothing of it was logged: retry", code="contended",
+                    details={"session_id": sid, "attempts": APPEND_ATTEMPTS},
+                    headers={"Retry-After": "1"})
+        self.metrics.verdict(inp.kind, outcome.failures, outcome.recovery,
+                             outcome.usage.public() if outcome.usage else None,
+                             outcome.latency_ms / 1000.0)
+        return outcome.verdict
 
     def _judge_once(self, rec: SessionRecord, inp: StepInput, t0: float,
                     digest: str) -> StepOutcome:
