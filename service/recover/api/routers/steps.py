@@ -41,7 +41,7 @@ def post_observation(
     body: Annotated[schemas.ObservationStepIn, Body(openapi_examples={
         "after the drop": {"summary": "The cup lies on the floor",
                            "value": schemas.ObservationStepIn.model_config["json_schema_extra"]
-                           ["examples"][0]},  # type: ignore[index]
+                           ["examples"][0]},
     })],
     service: ServiceDep,
 ) -> dict:
