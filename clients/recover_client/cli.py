@@ -155,9 +155,9 @@ def _serve(args: argparse.Namespace) -> int:
     print(f"RECOVER {base}  ·  playground {base}/docs  ·  session timelines {base}/ui/\n"
           f"database: {_db_shown(settings.db)}  ·  workers: {workers}"
           f"{'  ·  API key required' if settings.api_key_value() else ''}", flush=True)
-    options: dict[str, Any] = dict(host=args.host, port=args.port, log_level=args.log_level,
-                                   access_log=args.access_log,
-                                   timeout_keep_alive=args.timeout_keep_alive)
+    options: dict[str, Any] = {"host": args.host, "port": args.port,
+                               "log_level": args.log_level, "access_log": args.access_log,
+                               "timeout_keep_alive": args.timeout_keep_alive}
     if workers == 1:
         uvicorn.run(create_app(settings), **options)
         return 0
@@ -578,7 +578,7 @@ def _validate(args: argparse.Namespace) -> int:
                                          observation=thor_observation(metadata))
         try:
             client.delete_session(session["id"])
-        except Exception:  # the check is what counts
+        except Exception:  # noqa: BLE001 - the check is what counts, not the clean-up
             pass
     pc = session.get("plan_check") or {}
     out = sys.stdout

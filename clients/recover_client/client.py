@@ -311,7 +311,7 @@ def _close_open_transports() -> None:
     for transport in list(_OPEN):
         try:
             transport.close()
-        except Exception:  # exiting anyway: never turn the exit into a traceback
+        except Exception:  # noqa: BLE001 - exiting anyway: never turn the exit into a traceback
             pass
 
 

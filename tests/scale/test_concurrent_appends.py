@@ -30,7 +30,7 @@ def _fire(calls: list[Callable[[], httpx.Response]]) -> list[httpx.Response]:
         barrier.wait()
         try:
             out[i] = calls[i]()
-        except BaseException as exc:  # reported below, with the others
+        except BaseException as exc:  # noqa: BLE001 - reported below, with the others
             out[i] = exc
 
     threads = [threading.Thread(target=run, args=(i,)) for i in range(len(calls))]
