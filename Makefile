@@ -4,6 +4,8 @@
 #   make run / demo / serve / compile   the core only: SWI-Prolog + fastapi, uvicorn, pydantic,
 #                                       rdflib, pyswip (no torch, no sentence-transformers, no
 #                                       ai2thor): a venv of ~60 MB, under a minute
+#   make lint                           ruff + mypy (configured in pyproject.toml), on the
+#                                       full setup; `make test` runs it first
 #   make test                           the core + every test dependency (all extras: the LLM
 #                                       grounding with torch, AI2-THOR, bench, pytest,
 #                                       schemathesis, selenium) + Chromium for the browser test
@@ -26,7 +28,7 @@ export TRANSFORMERS_OFFLINE := 1
 export LITELLM_LOCAL_MODEL_COST_MAP := True
 
 .PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean wheel
-.PHONY: setup-postgres
+.PHONY: setup-postgres lint
 
 setup: $(FULL)
 setup-core: $(CORE)
@@ -101,7 +103,14 @@ serve: setup-core
 test-prolog: setup-core compile
 	swipl -g run_all -t halt tests/prolog/run_all.pl
 
-test: setup setup-browser compile
+# ruff (rules in pyproject.toml's [tool.ruff]) on every Python tree; mypy on the two shipped
+# packages (files and strictness in [tool.mypy]). Both come with the test extra.
+lint: setup
+	$(VENV)/bin/ruff check service clients tests bench
+	$(VENV)/bin/mypy
+
+# lint first: a finding stops the run before the (minutes long) suite starts.
+test: setup setup-browser compile lint
 	$(PY) -m pytest -q -m 'not heavy'
 
 test-heavy: setup setup-browser compile

@@ -24,8 +24,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "clients"))
 
-from recover_client.kitchen import EmbeddedKitchen  # noqa: E402
-from recover_client.tasks import all_tasks  # noqa: E402
+from recover_client.kitchen import EmbeddedKitchen
+from recover_client.tasks import all_tasks
 
 
 def time_task(task: dict, repeat: int, scene_graph: bool) -> dict:

@@ -6,6 +6,7 @@ import copy
 import json
 
 import pytest
+
 from recover_client.injection import FAILURE_ORDER, POSSIBLE_PAIRS, inject, possible_failures
 from recover_client.kitchen import EmbeddedKitchen, parse_action
 from recover_client.tasks import TASK_IDS, load_task

@@ -120,7 +120,7 @@ def _local(node: object) -> str:
 
 
 def disagreements(rows: Iterable[Row], onto: Ontology,
-                  allowed: Mapping[tuple[str, str], str] = {}) -> list[str]:  # noqa: B006
+                  allowed: Mapping[tuple[str, str], str] = {}) -> list[str]:
     """Every way the ontology disagrees with the rows, except the allowed (type, property) pairs.
 
     Also reports allowed pairs that are not (or no longer) a difference.

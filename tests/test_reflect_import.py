@@ -6,10 +6,17 @@ import json
 from pathlib import Path
 
 import pytest
+
 from recover_client.kitchen import EmbeddedKitchen
 from recover_client.kitchen.success import evaluate_success
-from recover_client.reflect_import import (convert, load_reflect, parse_reflect_action, parse_success,
-                                           simulate, thor_id)
+from recover_client.reflect_import import (
+    convert,
+    load_reflect,
+    parse_reflect_action,
+    parse_success,
+    simulate,
+    thor_id,
+)
 
 FIXTURE = Path(__file__).parent / "fixtures" / "reflect_tasks.json"
 CANONICAL = json.loads((Path(__file__).parent / "fixtures" / "reflect_canonical.json").read_text())["families"]

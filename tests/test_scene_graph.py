@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from recover.scene_graph import observation_from_thor
 
 FIXTURE = Path(__file__).parent / "fixtures" / "thor_kitchen_metadata.json"

@@ -9,6 +9,7 @@ from typing import Any
 
 import pytest
 from ai2thor.server import Event
+
 from recover_client.kitchen import Environment
 from recover_client.thor_adapter import IdResolver, ThorEnvironment, ThorNotInstalled
 

@@ -58,11 +58,11 @@ __all__ = [
 
 #: The recovery modes, and those whose recoveries are by definition never validated
 #: symbolically (INTERNALS §7): the one list, ``recover.sessions.modes``.
-from recover.sessions.modes import MODES, UNVALIDATED_MODES, Mode  # noqa: E402
+from recover.sessions.modes import MODES, UNVALIDATED_MODES, Mode
+from recover_client.client import RecoverError
 
 #: The paper's failure numbering (DESIGN.md §7), from the injection module (one definition).
-from recover_client.injection import FAILURE_ORDER as DEFAULT_FAILURE_ORDER  # noqa: E402
-from recover_client.client import RecoverError  # noqa: E402
+from recover_client.injection import FAILURE_ORDER as DEFAULT_FAILURE_ORDER
 
 TASK_IDS: tuple[str, ...] = tuple(f"T{i}" for i in range(1, 13))
 EASY_TASKS: frozenset[str] = frozenset(f"T{i}" for i in range(1, 8))

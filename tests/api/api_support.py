@@ -198,7 +198,7 @@ class Server:
         self.stop()
 
 
-def make_settings(tmp: "Path", **overrides: "Any") -> "Settings":
+def make_settings(tmp: Path, **overrides: Any) -> Settings:
     """Settings on a temporary database (shared by conftest and the test modules)."""
     from recover.settings import Settings
 

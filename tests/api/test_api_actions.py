@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import pytest
 
-from recover.actions import ACTIONS, Action, ActionError, action_view, format_action, parse_action, parse_plan
+from recover.actions import (
+    ACTIONS,
+    Action,
+    ActionError,
+    action_view,
+    format_action,
+    parse_action,
+    parse_plan,
+)
 
 
 def test_the_eleven_actions_of_the_design() -> None:

@@ -8,10 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from api_support import CupWorld, Server, make_settings, task
 
 import recover_client
-from api_support import CupWorld, Server, task
-from api_support import make_settings
 from recover.api.app import create_app
 from recover_client import (
     APIError,

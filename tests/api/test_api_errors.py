@@ -8,10 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from api_support import CupWorld, make_settings, scene, task
 from fastapi.testclient import TestClient
 
-from api_support import CupWorld, scene, task
-from api_support import make_settings
 from recover.api.app import create_app
 
 

@@ -14,14 +14,12 @@
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from fastapi.testclient import TestClient
-
 from api_support import REPO, Server
+from fastapi.testclient import TestClient
 
 DATA = REPO / "ontology_ttl" / "data"
 COLUMNS = {

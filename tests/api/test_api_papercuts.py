@@ -6,12 +6,11 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from api_support import make_settings
 from fastapi.testclient import TestClient
+from test_ui import run_episode
 
 from recover.api.app import create_app
-
-from api_support import make_settings
-from test_ui import run_episode
 
 
 def test_failure_step_is_the_step_it_happened_at(post: Any) -> None:

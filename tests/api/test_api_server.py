@@ -11,7 +11,6 @@ from typing import Any
 
 import httpx
 import pytest
-
 from api_support import CONTRACT_CHECK, CupWorld, Server, comparable, run_episode, task
 
 

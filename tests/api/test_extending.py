@@ -9,7 +9,6 @@ from typing import Any
 
 import httpx
 from fastapi.testclient import TestClient
-
 from ux_support import running_server
 
 REPO = Path(__file__).resolve().parents[2]

@@ -9,12 +9,11 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from api_support import make_settings
 from fastapi.testclient import TestClient
 
 from recover.api.app import create_app
 from recover.api.ui import scene_svg
-
-from api_support import make_settings
 
 
 def _scene(bowl_at: list[str] | None, held: str | None, extra: list[list[str]] = ()) -> dict:

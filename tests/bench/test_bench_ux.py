@@ -6,7 +6,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 from test_judge import RECORD, TAXONOMY, _episode, _failed_step, bench, judge_pair
 
 

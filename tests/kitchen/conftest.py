@@ -7,6 +7,7 @@ from typing import Any
 
 import pytest
 from kitchen_helpers import scene_with
+
 from recover_client.kitchen import EmbeddedKitchen
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pytest
 from kitchen_helpers import obj, run, scene_with
+
 from recover_client.kitchen import EmbeddedKitchen, classes, evaluate_success
 from recover_client.kitchen.world import Hazard
 

@@ -20,9 +20,9 @@ os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 os.environ["LITELLM_LOCAL_MODEL_COST_MAP"] = "True"
 sys.path.insert(0, str(Path(__file__).parent))
 
-from llm_fakes import FakeKB  # noqa: E402
+from llm_fakes import FakeKB
 
-from recover.testing import FakeLLMServer  # noqa: E402
+from recover.testing import FakeLLMServer
 
 
 class ExplodingEmbedder:

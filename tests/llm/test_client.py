@@ -6,9 +6,9 @@ import pytest
 
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
-import litellm  # noqa: E402
+import litellm
 
-from recover.llm.client import (  # noqa: E402
+from recover.llm.client import (
     Budget,
     BudgetExceeded,
     LLMCallFailed,
@@ -16,7 +16,7 @@ from recover.llm.client import (  # noqa: E402
     LLMConfig,
     UsageTotals,
 )
-from recover.testing import FakeLLMServer, FakeReply  # noqa: E402
+from recover.testing import FakeLLMServer, FakeReply
 
 MSGS = [{"role": "user", "content": "Say the plan."}]
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # pydantic noise on garbage replies

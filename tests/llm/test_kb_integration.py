@@ -15,11 +15,11 @@ import pytest
 
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
-from llm_fakes import COFFEE_SUCCESS, GOOD_PLAN, kitchen_observation  # noqa: E402
+from llm_fakes import COFFEE_SUCCESS, GOOD_PLAN, kitchen_observation
 
-from recover.actions import parse_action  # noqa: E402
-from recover.llm.client import LLMConfig  # noqa: E402
-from recover.recovery import RecoveryContext, recover  # noqa: E402
+from recover.actions import parse_action
+from recover.llm.client import LLMConfig
+from recover.recovery import RecoveryContext, recover
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
-from llm_fakes import (  # noqa: E402
+from llm_fakes import (
     COFFEE_SUCCESS,
     DIRTY_FAILURE,
     GOOD_PLAN,
@@ -25,9 +25,9 @@ from llm_fakes import (  # noqa: E402
     kitchen_observation,
 )
 
-from recover.llm.client import LLMConfig  # noqa: E402
-from recover.recovery import RecoveryContext, recover  # noqa: E402
-from recover.testing import FakeLLMServer, FakeReply  # noqa: E402
+from recover.llm.client import LLMConfig
+from recover.recovery import RecoveryContext, recover
+from recover.testing import FakeLLMServer, FakeReply
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

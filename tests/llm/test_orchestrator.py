@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
-import litellm  # noqa: E402
-from llm_fakes import (  # noqa: E402
+import litellm
+from llm_fakes import (
     COFFEE_SUCCESS,
     DIRTY_FAILURE,
     GOOD_PLAN,
@@ -23,10 +23,10 @@ from llm_fakes import (  # noqa: E402
     kitchen_observation,
 )
 
-from recover.actions import parse_action  # noqa: E402
-from recover.llm.client import LLMConfig  # noqa: E402
-from recover.recovery import RecoveryContext, RecoveryResult, recover, verify_step  # noqa: E402
-from recover.testing import FakeLLMServer, FakeReply  # noqa: E402
+from recover.actions import parse_action
+from recover.llm.client import LLMConfig
+from recover.recovery import RecoveryContext, RecoveryResult, recover, verify_step
+from recover.testing import FakeLLMServer, FakeReply
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

@@ -16,11 +16,11 @@ from fastapi.testclient import TestClient
 from pg_support import PgServer, free_port
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
-from api_support import CupWorld, child_env, comparable, run_episode  # noqa: E402
+from api_support import CupWorld, child_env, comparable, run_episode
 
-from recover.api.app import create_app  # noqa: E402
-from recover.settings import Settings  # noqa: E402
-from recover.store import DatabaseUnusable, PostgresStore  # noqa: E402
+from recover.api.app import create_app
+from recover.settings import Settings
+from recover.store import DatabaseUnusable, PostgresStore
 
 
 def _poster(c: TestClient) -> Any:

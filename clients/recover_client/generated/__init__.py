@@ -18,13 +18,25 @@ import random
 from dataclasses import dataclass, field
 from typing import Any
 
-from recover_client.injection import FAILURE_ORDER
-
-from recover_client.generated.failures import EXTRA_FAMILIES, FAMILY_CLASSES, Made, make, shortage, simulate
+from recover_client.generated.failures import (
+    EXTRA_FAMILIES,
+    FAMILY_CLASSES,
+    Made,
+    make,
+    shortage,
+    simulate,
+)
 from recover_client.generated.products import readable_products
 from recover_client.generated.scene import PlacementError, thor_ids
-from recover_client.generated.templates import (TEMPLATES, TemplateError, Unsupported, serve_diet, store_closed,
-                                                switch_device)
+from recover_client.generated.templates import (
+    TEMPLATES,
+    TemplateError,
+    Unsupported,
+    serve_diet,
+    store_closed,
+    switch_device,
+)
+from recover_client.injection import FAILURE_ORDER
 
 __all__ = ["CLEAN", "FAMILIES", "GenEpisode", "generate", "skipped_variants", "with_thor_ids"]
 
@@ -116,7 +128,7 @@ def skipped_variants() -> list[str]:
 
 def _build(template: str, rng: random.Random, family: str | None) -> Any:
     if template == "serve_diet":
-        violate = family in ("DietaryConstraintsViolationFailure", "AllergyViolationFailure") and rng.random() < 0.8 \
+        violate = (family in ("DietaryConstraintsViolationFailure", "AllergyViolationFailure") and rng.random() < 0.8) \
             or family == "AllergyViolationFailure"
         return serve_diet(rng, violate=violate, failure=family if violate else None)
     if template == "store_closed" and family == "SwappedPlaces":

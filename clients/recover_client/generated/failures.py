@@ -44,11 +44,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from recover_client import injection
-from recover_client.kitchen import EmbeddedKitchen, class_of, format_action, parse_action
-from recover_client.kitchen.classes import can_place
-
 from recover_client.generated.products import Binder, bind, resolve_in_world, source_of
 from recover_client.generated.templates import DIETS, Spec
+from recover_client.kitchen import EmbeddedKitchen, class_of, format_action, parse_action
+from recover_client.kitchen.classes import can_place
 
 __all__ = ["EXTRA_FAMILIES", "FAMILY_CLASSES", "Made", "judge_world", "make", "shortage", "simulate"]
 

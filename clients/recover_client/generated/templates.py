@@ -23,10 +23,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from recover_client.generated.scene import KitchenBuilder, known
 from recover_client.kitchen import EmbeddedKitchen
 from recover_client.kitchen.classes import class_of
-
-from recover_client.generated.scene import KitchenBuilder, known
 
 __all__ = ["DIETS", "PlanBuilder", "Spec", "TEMPLATES", "TemplateError", "Unsupported"]
 
@@ -84,7 +83,7 @@ class PlanBuilder:
 
     def goto(self, oid: str, *, force: bool = False) -> None:
         """Navigate to ``oid`` unless it is already within reach (``force``: always)."""
-        if force or self.w.at != oid and not self.w.reachable(oid):
+        if force or (self.w.at != oid and not self.w.reachable(oid)):
             self.do("navigate_to_obj", oid)
 
     def fetch(self, oid: str) -> None:

@@ -30,7 +30,15 @@ from recover_client.kitchen.classes import LIQUIDS, class_of
 from recover_client.kitchen.environment import StepResult, format_action, parse_action
 from recover_client.kitchen.metadata import render
 from recover_client.kitchen.success import SuccessReport, evaluate_success
-from recover_client.kitchen.world import AGENT_HEIGHT, COLD, HOT, ROOM_TEMP, Hazard, KitchenObject, World
+from recover_client.kitchen.world import (
+    AGENT_HEIGHT,
+    COLD,
+    HOT,
+    ROOM_TEMP,
+    Hazard,
+    KitchenObject,
+    World,
+)
 
 __all__ = ["EmbeddedKitchen", "FAULT_KINDS", "Kitchen", "build_world"]
 

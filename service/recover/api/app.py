@@ -23,14 +23,14 @@ from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redi
 from fastapi.responses import HTMLResponse, RedirectResponse
 from fastapi.staticfiles import StaticFiles
 
+from recover.api import ui, vocabulary
 from recover.api.errors import install_error_handlers
 from recover.api.metrics import Metrics
 from recover.api.middleware import BodySizeLimit, BodyTimeout
-from recover.api import ui, vocabulary
 from recover.api.openapi_ux import tidy_openapi
 from recover.api.routers import health, ontology, sessions, steps
-from recover.sessions.service import SessionService
 from recover.api.version import VERSION
+from recover.sessions.service import SessionService
 from recover.settings import Settings, get_settings
 from recover.store import DatabaseUnusable, Store, open_store
 
