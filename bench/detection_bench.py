@@ -375,7 +375,7 @@ class PrologEngine:
                 try:
                     info = self.kb.class_info(c)
                     self._ancestors[c] = set(info.get("ancestors", ())) | {c}
-                except Exception:  # not an ontology class (e.g. an internal label)
+                except Exception:  # noqa: BLE001 - not an ontology class (e.g. an internal label)
                     self._ancestors[c] = {c}
             out |= self._ancestors[c] & set(FIVE_CLASSES)
         return out
@@ -578,7 +578,7 @@ def time_http(n_steps: int, log: Callable[[str], None]) -> dict[str, Any] | None
                 r = c.post(f"/v1/sessions/{sid}/steps", json=body)
                 times.append(time.perf_counter() - t0)
                 r.raise_for_status()
-    except Exception as exc:  # report, do not crash the benchmark
+    except Exception as exc:  # noqa: BLE001 - report, do not crash the benchmark
         log(f"  HTTP latency skipped: {type(exc).__name__}: {exc}")
         return None
     finally:
@@ -650,7 +650,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_prolog:
         try:
             prolog = PrologEngine.start()
-        except Exception as exc:  # no SWI-Prolog, or the KB is not there yet
+        except Exception as exc:  # noqa: BLE001 - no SWI-Prolog, or the KB is not there yet
             log(f"Prolog knowledge base unavailable ({type(exc).__name__}: {exc}); SPARQL only")
 
     print("RECOVER detection benchmark — Prolog (recover.kb) vs the paper's SPARQL over OwlReady2")

@@ -80,7 +80,9 @@ def main() -> None:
     t0 = time.perf_counter()
     pings = []
     for _ in range(200):
-        t = time.perf_counter(); kb.bridge.call("ping"); pings.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        kb.bridge.call("ping")
+        pings.append(time.perf_counter() - t)
     ping = statistics.median(pings)
     rows = []
     for target in (10, 100, 1_000, 10_000):

@@ -28,7 +28,7 @@ from recover.kb import KnowledgeBase
 
 def pct(xs: list[float], q: float) -> float:
     xs = sorted(xs)
-    return xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))] if xs else float("nan")
+    return xs[min(len(xs) - 1, round(q * (len(xs) - 1)))] if xs else float("nan")
 
 
 def main() -> None:
@@ -89,7 +89,9 @@ def main() -> None:
         bridge = getattr(getattr(app.state, "kb", None), "bridge", None)
         if bridge is not None:
             for _ in range(200):
-                t = time.perf_counter(); bridge.call("ping"); kb_ping.append((time.perf_counter() - t) * 1000)
+                t = time.perf_counter()
+                bridge.call("ping")
+                kb_ping.append((time.perf_counter() - t) * 1000)
     print(f"pairs run: {len(pairs)} ({args.tasks})")
     if kb_ping:
         print(f"baseline: KB ping round trip p50 {statistics.median(kb_ping):.3f} ms")

@@ -144,9 +144,9 @@ def test_two_compiles_are_byte_identical_across_hash_seeds(tmp_path: Path) -> No
         out = tmp_path / f"ontothor_{seed}.pl"
         subprocess.run(
             [sys.executable, "-c",
-             "import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
-             "from recover.compiler import compile_ontology; "
-             "compile_ontology(Path(sys.argv[1]), Path(sys.argv[2]))",
+             ("import sys; from pathlib import Path; sys.path.insert(0, sys.argv[3]); "
+              "from recover.compiler import compile_ontology; "
+              "compile_ontology(Path(sys.argv[1]), Path(sys.argv[2]))"),
              str(TTL_DIR), str(out), str(ROOT / "service")],
             check=True, env={**os.environ, "PYTHONHASHSEED": seed}, timeout=120,
         )
@@ -269,7 +269,7 @@ def test_syntax_error_names_the_file(tmp_path: Path) -> None:
 
 
 def test_empty_directory_is_an_error(tmp_path: Path) -> None:
-    with pytest.raises(OntologyError, match="no \\*.ttl files"):
+    with pytest.raises(OntologyError, match=r"no \*.ttl files"):
         compile_text(tmp_path)
 
 
@@ -437,9 +437,9 @@ REQUIRED_STRATEGIES = {
     "PickUpDroppedObject": ({"DroppingObjFailure"}, {"ObjectNotBroken"}, "PrefixNow",
                             "navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?resume)", None),
     "WashDroppedFood": ({"DroppingAndDirtyObjFailure"}, {"SinkAvailable"}, "PrefixNow",
-                        "navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
-                        "put_in(?obj, ?sink), toggle_on(?faucet), toggle_off(?faucet), "
-                        "pick_up(?obj), navigate_to_obj(?resume)", None),
+                        ("navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
+                         "put_in(?obj, ?sink), toggle_on(?faucet), toggle_off(?faucet), "
+                         "pick_up(?obj), navigate_to_obj(?resume)"), None),
     "ReplaceDirtiedObject": ({"DroppingAndDirtyObjFailure"}, {"ReplacementAvailable"},
                              "ReplaceObject", None, 2),
     "ReplaceBrokenObject": ({"DroppingAndBreakingObjFailure"},
@@ -447,24 +447,24 @@ REQUIRED_STRATEGIES = {
     "RetrieveUnbrokenObject": ({"DroppingAndBreakingObjFailure"}, {"MaterialDoesNotShatter", "ObjectNotBroken"},
                                "PrefixNow", None, 2),
     "DisposeOfBrokenObject": ({"BrokenObjectHazardFailure"}, {"GarbageAvailable"}, "PrefixNow",
-                              "navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?garbage), "
-                              "put_in(?obj, ?garbage)", None),
+                              ("navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?garbage), "
+                               "put_in(?obj, ?garbage)"), None),
     "RetryFailedAction": ({"ActionExecutionFailure"}, set(), "RetryAction", "?action", None),
     "ReobservePerceivedObject": ({"PerceptionFailure"}, set(), "PrefixNow",
                                  "navigate_to_obj(?obj)", None),
     "OpenEnclosingReceptacle": ({"EnclosedObjectFailure"}, set(), "InsertBeforeFailedStep",
                                 "open_obj(?container)", None),
     "WashDirtyObject": ({"DirtyObjFailure"}, {"SinkAvailable"}, "InsertBeforeFailedStep",
-                        "navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
-                        "put_in(?obj, ?sink), toggle_on(?faucet), toggle_off(?faucet), "
-                        "pick_up(?obj), pour(?obj, ?sink)", None),
+                        ("navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
+                         "put_in(?obj, ?sink), toggle_on(?faucet), toggle_off(?faucet), "
+                         "pick_up(?obj), pour(?obj, ?sink)"), None),
     "UseCleanReplacement": ({"DirtyObjFailure"}, {"ReplacementAvailable"}, "ReplaceObject", "", 2),
     "ClearOccupiedSpot": ({"OccupiedPutFailure"}, set(), "InsertBeforeFailedStep", None, None),
     "UseAnotherFreeSpot": ({"OccupiedPutFailure"}, {"FreeSpotAvailable"}, "ReplaceFailedStep",
                            None, 2),
     "EmptyContainer": ({"OccupiedByLiquidFailure"}, set(), "InsertBeforeFailedStep",
-                       "navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
-                       "pour(?obj, ?sink)", None),
+                       ("navigate_to_obj(?obj), pick_up(?obj), navigate_to_obj(?sink), "
+                        "pour(?obj, ?sink)"), None),
     "RemoveBlockingObject": ({"BlockedObjectFailure"}, set(), "InsertBeforeFailedStep",
                              "pick_up(?blocker), put_on(?blocker, ?counter)", None),
     "InsertMissingStep": ({"MissingStepFailure"}, set(), "InsertBeforeFailedStep", "", None),

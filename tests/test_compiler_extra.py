@@ -54,7 +54,7 @@ def test_a_missing_extra_path_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(OntologyError, match="does not exist"):
         extra_source_files(str(tmp_path / "nope.ttl"))
     (tmp_path / "empty").mkdir()
-    with pytest.raises(OntologyError, match="no \\*.ttl"):
+    with pytest.raises(OntologyError, match=r"no \*.ttl"):
         extra_source_files(str(tmp_path / "empty"))
 
 

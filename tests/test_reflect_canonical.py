@@ -112,7 +112,7 @@ def test_canonical_plan_runs_without_false_alarm_and_completes(client: RecoverCl
 
     try:
         result = Controller(client, env, on_step=on_step).run(task, delete=True)
-    except Exception as exc:  # the world or the service refused the episode outright
+    except Exception as exc:  # noqa: BLE001 - the world or the service refused the episode outright
         pytest.fail(f"{family} ({ids} ids): the episode did not run: {type(exc).__name__}: {exc}")
     problems[:0] = _failure_lines("plan check", list(result.plan_check.get("failures") or []))
     report = evaluate_success(env.metadata(), task["success"],

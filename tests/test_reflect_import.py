@@ -75,7 +75,7 @@ def test_blocking_hides_the_knife_behind_a_pot(episodes):
     ep = episodes["Task 3"]
     assert ep.record["failure"] == "BlockedObjectFailure"
     assert "put_on(knife_1, countertop_2)" in ep.task["plan"], "CounterTop-2 keeps its number"
-    k, results = run(ep)
+    _, results = run(ep)
     assert not results[1].success and "blocked by pot_1" in results[1].error_message
     assert ep.record["expected_step"] == 1
 
@@ -85,7 +85,7 @@ def test_occupied_put_in_the_microwave(episodes):
     t = ep.task
     assert t["plan"][2] == "put_on(potato_1, plate_1)", "the plate is laid out next to the potato"
     assert t["plan"][5] == "put_on(plate_1, countertop_5)", "a bare CounterTop is the one the robot is at"
-    k, results = run(ep)
+    _, results = run(ep)
     assert all(r.success for r in results[:8])
     assert not results[8].success and "occupied by bowl_1" in results[8].error_message
     assert ["potato_1", "inside", "microwave_1"] in t["success"]["triples"]

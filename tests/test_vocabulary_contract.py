@@ -69,7 +69,7 @@ def kitchen_states() -> set[str]:
              "isSliced", "cookable", "isCooked", "isWatered")
     out: set[str] = set()
     for values in itertools.product((False, True), repeat=len(flags)):
-        base = dict(zip(flags, values))
+        base = dict(zip(flags, values, strict=True))
         for liquid, temp in itertools.product((None, *LIQUIDS), (None, "Hot", "Cold")):
             out |= kitchen_success.object_states({**base, "fillLiquid": liquid,
                                                   "ObjectTemperature": temp})
@@ -220,7 +220,7 @@ def test_the_scene_graph_reports_only_vocabulary_states() -> None:
              "canFillWithLiquid", "isFilledWithLiquid", "isBroken", "isSliced", "isCooked")
     seen: set[str] = set()
     for values in itertools.product((False, True), repeat=len(flags)):
-        base = dict(zip(flags, values))
+        base = dict(zip(flags, values, strict=True))
         for liquid, temp in itertools.product((None, "Water", "Coffee", "Wine"),
                                               (None, "Hot", "Cold", "RoomTemp")):
             seen |= set(object_states({**base, "fillLiquid": liquid, "ObjectTemperature": temp}))

@@ -211,8 +211,8 @@ def test_the_wheel_runs_from_a_fresh_venv_outside_the_checkout(tmp_path: Path) -
                RECOVER_DB=str(work / "recover.db"))
     py = str(venv / "bin" / "python")
     where = subprocess.run(
-        [py, "-c", "import json, recover, recover.resources as r; print(json.dumps("
-                   "[recover.__file__, str(r.data_root()), r.from_source_tree()]))"],
+        [py, "-c", ("import json, recover, recover.resources as r; print(json.dumps("
+                    "[recover.__file__, str(r.data_root()), r.from_source_tree()]))")],
         capture_output=True, text=True, timeout=120, cwd=work, env=env, check=True)
     module, data_root, from_tree = json.loads(where.stdout)
     assert str(venv) in module and not from_tree, where.stdout

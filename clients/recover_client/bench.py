@@ -488,8 +488,8 @@ def render_table(
         lines.append(f"{t:5}{ours}   {theirs}")
     lines += [
         "",
-        "  ✓ recovered + completed   ◐ recovered, not completed   ✗ not recovered"
-        "   ! not detected   · impossible",
+        ("  ✓ recovered + completed   ◐ recovered, not completed   ✗ not recovered"
+         "   ! not detected   · impossible"),
         "  columns: " + ", ".join(f"{i} {f}" for i, f in enumerate(failure_order, 1)),
         "",
     ]
@@ -645,7 +645,7 @@ def write_plot(
     ax.axhspan(lo, hi, color=RED, alpha=0.2)
     paper_pts = [
         (x, PAPER_COST_USD[(r["task"], failure_order.index(r["failure"]) + 1)])
-        for x, r in zip(xs, report["pairs"])
+        for x, r in zip(xs, report["pairs"], strict=True)
         if r["failure"] in failure_order and (r["task"], failure_order.index(r["failure"]) + 1) in PAPER_COST_USD
     ]
     if paper_pts:

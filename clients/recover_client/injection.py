@@ -234,7 +234,7 @@ def _place_in(task: dict[str, Any], oid: str, otype: str, parent: str, states: l
     pe = _scene_entry(task, parent)
     assert pe is not None
     px, py, pz = _pos(pe)
-    sx, sy, sz = _size(task, parent)
+    _, sy, _ = _size(task, parent)
     h = class_of(otype).size[1]
     kind = class_of(str(pe["type"])).receptacle
     if kind == "surface":

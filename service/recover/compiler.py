@@ -71,7 +71,6 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
-from typing import Union
 
 from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import OWL, RDF, RDFS, XSD
@@ -169,7 +168,7 @@ _VARIABLE = re.compile(r"\?([a-z_][a-z0-9_]*)")
 _SHA_FACT = re.compile(r"^source_sha256\('([0-9a-f]{64})'\)\.$", re.MULTILINE)
 _FORMAT_LINE = re.compile(r"^% Compiler format: (\d+)$", re.MULTILINE)
 
-PrologValue = Union[str, int, float, bool]
+PrologValue = str | int | float | bool
 
 
 class OntologyError(ValueError):
@@ -188,7 +187,7 @@ class Atom:
     name: str
 
 
-Term = Union[Atom, str, int, float]
+Term = Atom | str | int | float
 Fact = tuple[Term, Term, Term]
 
 
@@ -309,7 +308,7 @@ def extra_source_files(spec: str | Sequence[str | Path] | None) -> list[Path]:
     """
     if spec is None:
         return []
-    items = [p for p in spec.split(os.pathsep)] if isinstance(spec, str) else [str(p) for p in spec]
+    items = spec.split(os.pathsep) if isinstance(spec, str) else [str(p) for p in spec]
     files: list[Path] = []
     problems: list[str] = []
     for item in (i.strip() for i in items):
@@ -373,7 +372,7 @@ def _load(files: Sequence[Path]) -> tuple[Graph, list[str]]:
         graph = Graph()
         try:
             graph.parse(path, format="turtle", publicID=BASE_IRI)
-        except Exception as exc:  # rdflib raises several unrelated types for syntax errors
+        except Exception as exc:  # noqa: BLE001 - rdflib raises several unrelated types for syntax errors
             problems.append(f"{path.name}: cannot parse Turtle: {exc}")
             continue
         blank = sorted(

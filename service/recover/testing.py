@@ -289,7 +289,7 @@ class FakeLLMServer:
                 return
             try:
                 item = self._next_reply(req)
-            except Exception as exc:  # a responder bug should be visible, not a hang
+            except Exception as exc:  # noqa: BLE001 - a responder bug should be visible, not a hang
                 self._send_error(h, 500, f"responder raised {exc!r}", "server_error")
                 return
             self._reply(h, req, item)

@@ -16,7 +16,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import httpx
 
@@ -196,6 +196,10 @@ class Server:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+if TYPE_CHECKING:  # imported at call time: recover may not be importable yet
+    from recover.settings import Settings
 
 
 def make_settings(tmp: Path, **overrides: Any) -> Settings:

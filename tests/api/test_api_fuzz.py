@@ -34,9 +34,9 @@ def _lifespan() -> Iterator[None]:
         yield
 
 
-_COMMON = dict(deadline=None, derandomize=True, database=None,
-               suppress_health_check=list(HealthCheck),
-               phases=[Phase.explicit, Phase.generate])
+_COMMON = {"deadline": None, "derandomize": True, "database": None,
+           "suppress_health_check": list(HealthCheck),
+           "phases": [Phase.explicit, Phase.generate]}
 
 
 @schema.parametrize()

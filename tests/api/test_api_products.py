@@ -56,7 +56,7 @@ class ToastWorld:
                 self.where[sid] = ("on_top_of", "countertop_2")
         elif name == "toggle_on":
             self.objects[args[0]]["states"] = ["toggled_on"]
-            for o, (rel, t) in self.where.items():
+            for o, (_rel, t) in self.where.items():
                 if t == args[0]:
                     self.objects[o]["states"] = ["clean", "cooked", "hot"]
         elif name == "toggle_off":

@@ -7,6 +7,7 @@ occupy it do so with a job of their own that they always release.
 
 from __future__ import annotations
 
+import itertools
 import json
 import sqlite3
 import subprocess
@@ -65,7 +66,7 @@ class Blocker:
         self.release.set()
         try:
             self.future.result(timeout=10)
-        except Exception:
+        except Exception:  # noqa: BLE001 - clean-up: the test already checked the outcome
             pass
 
 
@@ -224,7 +225,7 @@ def test_fractional_time_limits_reach_prolog_unrounded(app_client: TestClient) -
         t0 = time.perf_counter()
         try:
             q.nextSolution()
-        except Exception:
+        except Exception:  # noqa: BLE001 - the query may fail once its time is up; only the time matters
             pass
         finally:
             q.closeQuery()
@@ -241,14 +242,14 @@ def test_fractional_time_limits_reach_prolog_unrounded(app_client: TestClient) -
 def test_non_finite_numbers_in_echoed_fields_are_422(app_client: TestClient, literal: str) -> None:
     sid = _session(app_client)["id"]
     obs = json.dumps(CupWorld("cup_7").observation())
-    body = ('{"action": "navigate_to_obj(cup_7)", "action_success": %s, "observation": %s}'
-            % (literal, obs))
+    body = ('{"action": "navigate_to_obj(cup_7)", "action_success": ' + literal
+            + ', "observation": ' + obs + '}')
     r = app_client.post(f"/v1/sessions/{sid}/steps", content=body,
                         headers={"content-type": "application/json"})
     assert r.status_code == 422, r.text
     err = r.json()["error"]
     assert err["details"]["errors"][0]["field"] == "body.action_success"
-    r = app_client.post("/v1/sessions", content='{"task": {"name": %s, "plan": []}}' % literal,
+    r = app_client.post("/v1/sessions", content='{"task": {"name": ' + literal + ', "plan": []}}',
                         headers={"content-type": "application/json"})
     assert r.status_code == 422, r.text
 
@@ -260,7 +261,7 @@ def test_overflowing_thor_coordinates_are_422_with_the_field(app_client: TestCli
                                                              value: str, word: str) -> None:
     sid = _session(app_client)["id"]
     thor = json.dumps(_thor(3)).replace('"x": 0.0', f'"x": {value}', 1)
-    body = '{"action": "navigate_to_obj(cup_7)", "observation": {"thor": %s}}' % thor
+    body = '{"action": "navigate_to_obj(cup_7)", "observation": {"thor": ' + thor + '}}'
     r = app_client.post(f"/v1/sessions/{sid}/steps", content=body,
                         headers={"content-type": "application/json"})
     assert r.status_code == 422, r.text
@@ -533,7 +534,7 @@ def test_llm_recovery_deadline_and_reply_caps_through_the_api(tmp_path: Path) ->
             events = c.get(f"/v1/sessions/{sid}/events")
             assert events.status_code == 200 and len(events.content) < 300_000
             # the session is not bricked: the next step is judged
-            obs, ok, sound = world.act({"name": "navigate_to_obj", "args": ["floor_1"]})
+            obs, _, _ = world.act({"name": "navigate_to_obj", "args": ["floor_1"]})
             r = c.post(f"/v1/sessions/{sid}/steps",
                        json={"action": "navigate_to_obj(floor_1)", "observation": obs})
             assert r.status_code == 200, r.text
@@ -570,7 +571,7 @@ def _heavy_session(n: int = 150) -> dict[str, Any]:
         {"id": "countertop_1", "class": "CounterTop", "states": []},
         {"id": "cabinet_1", "class": "Cabinet", "states": ["closed"]}]
     triples = [[m, "on_top_of", "countertop_1"] for m in mugs] + [
-        [a, "near", b] for a, b in zip(mugs, mugs[1:])]
+        [a, "near", b] for a, b in itertools.pairwise(mugs)]
     plan: list[str] = []
     for m in mugs[:120]:
         plan += [f"navigate_to_obj({m})", f"pick_up({m})", "navigate_to_obj(cabinet_1)",
@@ -759,7 +760,7 @@ def test_the_baseline_verifier_and_recovery_share_one_llm_deadline(tmp_path: Pat
             sid = r.json()["id"]
             fake.push(FakeReply(content="No. The robot did not reach the cup.", delay_s=2.5),
                       FakeReply.timeout(20, "navigate_to_obj(cup_1)"))
-            obs, ok, _ = world.act({"name": "navigate_to_obj", "args": ["cup_1"]})
+            obs, _, _ = world.act({"name": "navigate_to_obj", "args": ["cup_1"]})
             t0 = time.perf_counter()
             v = c.post(f"/v1/sessions/{sid}/steps",
                        json={"action": "navigate_to_obj(cup_1)", "observation": obs})

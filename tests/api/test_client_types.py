@@ -61,5 +61,8 @@ def test_client_typeddict_has_exactly_the_model_fields(name: str) -> None:
 
 def test_the_check_fails_on_a_drifted_type() -> None:
     """The comparison itself can fail: a TypedDict without a model field is caught."""
-    Partial = typing.TypedDict("Partial", {"name": str, "args": list[str]})
+    class Partial(typing.TypedDict):
+        name: str
+        args: list[str]
+
     assert set(typing.get_type_hints(Partial)) != json_keys(schemas.ActionOut)

@@ -52,7 +52,7 @@ def test_plot_legend_tells_cells_apart_and_lists_only_what_ran(tmp_path: Path,
               if leg is not None for t in leg.get_texts()]
     assert "easy task" in labels and "complex task" not in labels
     handles = {t.get_text(): h for leg in fig.legends
-               for t, h in zip(leg.get_texts(), leg.legend_handles)}
+               for t, h in zip(leg.get_texts(), leg.legend_handles, strict=True)}
     done, half = handles["recovered + completed"], handles["* recovered, not completed"]
     assert (done.get_facecolor(), done.get_hatch()) != (half.get_facecolor(), half.get_hatch())
     titles = [a.get_title() for a in fig.axes]

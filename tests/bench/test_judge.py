@@ -277,14 +277,14 @@ def test_sparql_and_prolog_agree_on_the_recorded_episodes(
 
     try:
         prolog = detection_bench.PrologEngine.start()
-    except Exception as exc:  # recover.kb or SWI-Prolog missing on this machine
+    except Exception as exc:  # noqa: BLE001 - recover.kb or SWI-Prolog missing on this machine
         pytest.skip(f"the Prolog knowledge base is not available: {exc}")
     try:
         prolog_steps = [sorted(c) for ep in episodes for c in prolog.replay(ep)]
     finally:
         prolog.close()
     assert len(prolog_steps) == len(sparql_rows)
-    wrong = [(r, p) for r, p in zip(sparql_rows, prolog_steps) if p != r["sparql_newest"]]
+    wrong = [(r, p) for r, p in zip(sparql_rows, prolog_steps, strict=True) if p != r["sparql_newest"]]
     assert not wrong, "Prolog and the paper's SPARQL rules disagree: " + "; ".join(
         f"{r['episode']} step {r['step']} {r['action']}: prolog {p}, SPARQL {r['sparql_newest']}"
         for r, p in wrong)

@@ -156,7 +156,7 @@ def test_threshold_calibration(embedder: Any) -> None:
     g = _grounder(embedder, threshold=0.0, unknown_verb_threshold=0.0)
     pos = g.ground("\n".join(POSITIVES)).steps
     neg = g.ground("\n".join(NOT_ACTIONS)).steps
-    wrong = [(s.text, s.action) for s, want in zip(pos, POSITIVES.values()) if s.action != want]
+    wrong = [(s.text, s.action) for s, want in zip(pos, POSITIVES.values(), strict=True) if s.action != want]
     assert not wrong, f"paraphrases grounded to the wrong action: {wrong}"
     low = min(s.score for s in pos)
     high = max(s.score for s in neg)

@@ -313,8 +313,8 @@ def test_verify_step_unanswerable_counts_as_success_and_says_why(kb: FakeKB,
                                                                 fake_llm: FakeLLMServer) -> None:
     fake_llm.push("Hmm, hard to tell.", FakeReply.error(500))
     ctx = _ctx(kb, mode="llm_baseline", llm=_server_cfg(fake_llm), action="pick_up(mug_1)")
-    assert verify_step(ctx)[:2] == (True, "not verified: the verifier answered neither Yes nor No "
-                                          "('Hmm, hard to tell.')")
+    assert verify_step(ctx)[:2] == (True, ("not verified: the verifier answered neither Yes nor No "
+                                           "('Hmm, hard to tell.')"))
     ok, why, usage = verify_step(ctx)
     assert ok and "not verified" in why and usage["calls"] == 0
     broke = _ctx(kb, mode="llm_baseline", llm=_server_cfg(fake_llm), spent_usd=9, budget_usd=5)

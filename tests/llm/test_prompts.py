@@ -59,8 +59,9 @@ def test_replanner_prompt_has_the_papers_inputs_and_the_rules() -> None:
 
 
 def test_prompts_are_deterministic() -> None:
-    kw = dict(task=TASK, failures=[DIRTY_FAILURE], strategies=[], observation=kitchen_observation(),
-              remaining_plan=GOOD_PLAN, admissible=["pick_up(mug_1)"])
+    kw = {"task": TASK, "failures": [DIRTY_FAILURE], "strategies": [],
+          "observation": kitchen_observation(), "remaining_plan": GOOD_PLAN,
+          "admissible": ["pick_up(mug_1)"]}
     assert replanner_messages(**kw) == replanner_messages(**kw)  # type: ignore[arg-type]
 
 

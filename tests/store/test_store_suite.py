@@ -284,7 +284,8 @@ def test_two_stores_racing_for_one_seq_exactly_one_wins(backend: Backend) -> Non
         barrier = threading.Barrier(2)
         outcome: dict[str, str] = {}
 
-        def race(name: str, store: Store, k: int = k) -> None:
+        def race(name: str, store: Store, k: int = k, barrier: threading.Barrier = barrier,
+                 outcome: dict[str, str] = outcome) -> None:
             barrier.wait()
             try:
                 store.append_event(_ev("s1", k + 1, by=name), state={"by": name},

@@ -125,8 +125,8 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
         late = next(((s, v, c) for s, v, _, c in reports if s > occurred_step + 1), None)
         early = next(((s, v, c) for s, v, _, c in reports if s < occurred_step), None)
         if late:
-            row["reason"] = f"not detected in time: {', '.join(late[2])} at step {late[0]} " \
-                            f"(failure at step {occurred_step}): {_first_expl(late[1])}"
+            row["reason"] = (f"not detected in time: {', '.join(late[2])} at step {late[0]} "
+                             f"(failure at step {occurred_step}): {_first_expl(late[1])}")
         elif early:
             row["reason"] = f"not detected: only an earlier report, {', '.join(early[2])} at step {early[0]}"
         else:
@@ -235,12 +235,12 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
     s = doc["summary"]
     e = doc["extra"]
     lines = [f"recover bench --generated {s['episodes']} --seed {doc['seed']} ({doc['mode']}, {e['seconds']} s)",
-             f"  failing {s['failing']} (+{e['not_occurred']} whose fault never fired), clean {s['clean']}, "
-             f"AI2-THOR ids in {e['ai2thor_ids']}, errors {e['errors']}",
-             f"  detected   {s['detected']:4d}/{s['failing']:<4d} {_pct(s['detected'], s['failing'])}"
-             f"   (right family {e['class_match']}, {_pct(e['class_match'], s['failing'])})",
-             f"  recovered  {s['recovered']:4d}/{s['failing']:<4d} {_pct(s['recovered'], s['failing'])}"
-             f"   (of {s['recoverable']} recoverable: {_pct(s['recovered'], s['recoverable'])})",
+             (f"  failing {s['failing']} (+{e['not_occurred']} whose fault never fired), clean {s['clean']}, "
+              f"AI2-THOR ids in {e['ai2thor_ids']}, errors {e['errors']}"),
+             (f"  detected   {s['detected']:4d}/{s['failing']:<4d} {_pct(s['detected'], s['failing'])}"
+              f"   (right family {e['class_match']}, {_pct(e['class_match'], s['failing'])})"),
+             (f"  recovered  {s['recovered']:4d}/{s['failing']:<4d} {_pct(s['recovered'], s['failing'])}"
+              f"   (of {s['recoverable']} recoverable: {_pct(s['recovered'], s['recoverable'])})"),
              f"  completed  {s['completed']:4d}/{s['episodes']:<4d} {_pct(s['completed'], s['episodes'])}",
              f"  false positives {s['false_positives']} in {s['clean']} clean episodes", "",
              f"  {'family':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'cls':>4s} {'rcv?':>4s} {'rec':>4s} {'done':>4s}  det%   rec%"]

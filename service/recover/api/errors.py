@@ -131,7 +131,7 @@ class Busy(ServiceUnavailable):
     code = "busy"
 
     def __init__(self, message: str, *, retry_after_s: float = 1.0, **kw: Any) -> None:
-        seconds = max(1, int(math.ceil(retry_after_s)))
+        seconds = max(1, math.ceil(retry_after_s))
         kw.setdefault("headers", {"Retry-After": str(seconds)})
         kw.setdefault("details", {"retry_after_s": seconds})
         super().__init__(message, **kw)
@@ -360,7 +360,8 @@ async def _store_error(_: Request, exc: Exception) -> JSONResponse:
 
 
 async def _unexpected(_: Request, exc: Exception) -> JSONResponse:
-    log.exception("unhandled error", exc_info=exc)
+    # Not inside the except block that caught it: exc_info carries the traceback.
+    log.error("unhandled error", exc_info=exc)
     return SafeJSONResponse(
         error_body("internal_error", "internal server error"), status_code=500
     )

@@ -254,13 +254,13 @@ def scene_svg(observation: Mapping[str, Any] | None, *, focus: Iterable[str] = (
     height = row_y + row_h * (NODE_H + GAP_Y) + 10
 
     parts: list[str] = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" id="scene-graph" role="img" '
-        f'width="{math.ceil(width) + 10}" height="{math.ceil(height)}" '
-        f'viewBox="0 0 {math.ceil(width) + 10} {math.ceil(height)}">',
+        (f'<svg xmlns="http://www.w3.org/2000/svg" id="scene-graph" role="img" '
+         f'width="{math.ceil(width) + 10}" height="{math.ceil(height)}" '
+         f'viewBox="0 0 {math.ceil(width) + 10} {math.ceil(height)}">'),
         "<title>scene graph</title>",
-        '<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" '
-        'markerHeight="7" orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" '
-        'fill="#8250df"/></marker></defs>']
+        ('<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" '
+         'markerHeight="7" orient="auto-start-reverse"><path d="M0,0L10,5L0,10z" '
+         'fill="#8250df"/></marker></defs>')]
 
     def mid_top(n: _Node) -> tuple[float, float]:
         return n.x + NODE_W / 2, n.y
@@ -374,21 +374,21 @@ def session_page(detail: Mapping[str, Any], events: Sequence[Mapping[str, Any]],
     predicted = f" (+{len(pc_failures)} predicted by the plan check)" if pc_failures else ""
     body = [
         f'<h1 id="task">{esc(task.get("name"))}</h1>',
-        f'<div class="muted">session <code id="session-id">{esc(sid)}</code> · mode '
-        f'{esc(detail.get("mode"))} · created {esc(iso(detail.get("created_at")))}</div>',
+        (f'<div class="muted">session <code id="session-id">{esc(sid)}</code> · mode '
+         f'{esc(detail.get("mode"))} · created {esc(iso(detail.get("created_at")))}</div>'),
         f'<p>{esc(task.get("goal") or "")}</p>' if task.get("goal") else "",
         '<div class="facts" id="summary">',
-        f'<div>status <strong class="{"ok" if done else "muted"}">'
-        f'{"done" if done else "in progress"}</strong></div>',
+        (f'<div>status <strong class="{"ok" if done else "muted"}">'
+         f'{"done" if done else "in progress"}</strong></div>'),
         f'<div>steps <strong>{esc(detail.get("steps"))}</strong></div>',
-        f'<div>failures <strong class="{"bad" if failures_total else "ok"}">{failures_total}'
-        f"</strong>{predicted}</div>",
+        (f'<div>failures <strong class="{"bad" if failures_total else "ok"}">{failures_total}'
+         f"</strong>{predicted}</div>"),
         f'<div>recoveries <strong>{len(detail.get("recoveries") or [])}</strong></div>',
-        f'<div id="cost">cost <strong>{int(cost.get("llm_calls", 0))} LLM calls · '
-        f'{int(cost.get("tokens", 0))} tokens · US$ {float(cost.get("cost_usd", 0.0)):.4f}'
-        f"</strong></div>",
-        f'<div>latency mean <strong>{float(lat.get("mean_ms", 0.0)):.1f} ms</strong> · max '
-        f'{float(lat.get("max_ms", 0.0)):.1f} ms</div>',
+        (f'<div id="cost">cost <strong>{int(cost.get("llm_calls", 0))} LLM calls · '
+         f'{int(cost.get("tokens", 0))} tokens · US$ {float(cost.get("cost_usd", 0.0)):.4f}'
+         f"</strong></div>"),
+        (f'<div>latency mean <strong>{float(lat.get("mean_ms", 0.0)):.1f} ms</strong> · max '
+         f'{float(lat.get("max_ms", 0.0)):.1f} ms</div>'),
         "</div>",
     ]
     pc = detail.get("plan_check") or {}

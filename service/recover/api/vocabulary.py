@@ -42,8 +42,8 @@ router = APIRouter(prefix="/v1/ontology", tags=["ontology"],
 ACTION_WORDS: dict[str, tuple[list[str], list[str]]] = {
     "navigate_to_obj": (
         ["X is an object of the scene", "X is not the object the robot holds"],
-        ["the robot is at X: it can reach X, what X is in or on, what is in or on X, and "
-         "what the observation relates to X by near", "a held object stays held"]),
+        [("the robot is at X: it can reach X, what X is in or on, what is in or on X, and "
+          "what the observation relates to X by near"), "a held object stays held"]),
     "pick_up": (
         ["the robot is near O", "the gripper is empty", "O is pickupable",
          "O is not inside a closed receptacle", "nothing is blocking O"],
@@ -51,8 +51,8 @@ ACTION_WORDS: dict[str, tuple[list[str], list[str]]] = {
     "put_in": (
         ["the robot holds O", "the robot is near R", "R is a receptacle that takes O's class",
          "R is not closed", "a single-slot R holds nothing else",
-         "food goes only into a clean dish, never into a dish of water, and only food the "
-         "humans served may eat", "nothing metal into a microwave that is on"],
+         ("food goes only into a clean dish, never into a dish of water, and only food the "
+          "humans served may eat"), "nothing metal into a microwave that is on"],
         ["O is inside (or on top of, as the receptacle dictates) R", "the gripper is empty"]),
     "put_on": (
         ["the robot holds O", "the robot is near R", "R is a receptacle that takes O's class",
@@ -69,21 +69,23 @@ ACTION_WORDS: dict[str, tuple[list[str], list[str]]] = {
         ["the robot is near O", "O is toggleable", "O is off (not already on)",
          "a heat source that opens (a microwave) is closed",
          "a coffee machine only fills a clean, empty cup", "nothing metal in a microwave"],
-        ["O is toggled_on", "an appliance acts on what is in or on it: a coffee machine fills "
-         "the cup inside it with coffee, a faucet fills and washes what is in its sink basin, "
-         "a burner, microwave or toaster heats and cooks"]),
+        ["O is toggled_on",
+         ("an appliance acts on what is in or on it: a coffee machine fills "
+          "the cup inside it with coffee, a faucet fills and washes what is in its sink basin, "
+          "a burner, microwave or toaster heats and cooks")]),
     "toggle_off": (
         ["the robot is near O", "O is toggleable", "O is on (not already off)"],
         ["O is toggled_off"]),
     "slice_obj": (
         ["the robot holds a slicing tool (a knife)", "the robot is near O", "O is sliceable",
          "O is not already sliced"],
-        ["O is sliced", "slices of O's *Sliced class appear where O is (a plan may name them "
-         "before they exist)"]),
+        ["O is sliced",
+         ("slices of O's *Sliced class appear where O is (a plan may name them "
+          "before they exist)")]),
     "crack_obj": (
         ["the robot holds O", "O is crackable (an egg)", "O is not broken"],
-        ["O becomes a cracked egg (EggCracked) that stays in the gripper, to be put into a pan "
-         "or bowl"]),
+        [("O becomes a cracked egg (EggCracked) that stays in the gripper, to be put into a pan "
+          "or bowl")]),
     "pour": (
         ["the robot holds O", "O holds a liquid", "the robot is near T",
          "a cup poured into is clean and not already full of another liquid"],

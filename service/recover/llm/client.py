@@ -346,7 +346,7 @@ class LLMClient:
             try:
                 response = litellm.completion(**self._kwargs(msgs, timeout))
                 text = self._text_of(response)
-            except Exception as exc:  # classified below; programming errors still propagate
+            except Exception as exc:  # noqa: BLE001 - classified below; programming errors still propagate
                 latency = time.perf_counter() - t0
                 kind, retryable = _classify(exc, litellm)
                 last_kind, last_msg = kind, f"{type(exc).__name__}: {_short(str(exc))}"
@@ -445,7 +445,7 @@ class LLMClient:
         """Price a reply from litellm's local cost map; unknown model → (0.0, False, note)."""
         try:
             cost = float(litellm.completion_cost(completion_response=response))
-        except Exception:
+        except Exception:  # noqa: BLE001 - litellm raises anything for a model it cannot price
             cost = 0.0
         if cost > 0:
             return cost, True, None
@@ -457,7 +457,7 @@ class LLMClient:
                 continue
             try:
                 info = litellm.get_model_info(model=name)
-            except Exception:
+            except Exception:  # noqa: BLE001 - litellm raises anything for a model it does not know
                 continue
             if info:
                 return 0.0, True, None

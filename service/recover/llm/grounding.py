@@ -145,7 +145,7 @@ def _encode_cached(embedder: Embedder, texts: Sequence[str]) -> Any:
         return embedder.encode(list(texts))
     with _cache_lock:
         missing = [t for t in dict.fromkeys(texts) if t not in cache]
-    fresh = dict(zip(missing, embedder.encode(missing))) if missing else {}
+    fresh = dict(zip(missing, embedder.encode(missing), strict=True)) if missing else {}
     with _cache_lock:
         rows = [fresh[t] if t in fresh else cache[t] for t in texts]
         if len(cache) + len(fresh) > _CACHE_LIMIT:
@@ -282,7 +282,8 @@ def learn_capabilities(actions: Iterable[Any],
             act = parse_action(item)
         except ActionError:
             continue
-        for obj, roles in zip(act.args, _ACTION_CAPABILITIES.get(act.name, ())):
+        # strict=False: an action may have more arguments than capability roles.
+        for obj, roles in zip(act.args, _ACTION_CAPABILITIES.get(act.name, ()), strict=False):
             caps.setdefault(obj, set()).update(roles)
     return caps
 
@@ -508,7 +509,8 @@ class Grounder:
                 pending.append((len(slots), line))
                 slots.append(None)
         if pending:
-            for (idx, line), step in zip(pending, self._by_embedding([l for _, l in pending])):
+            grounded = self._by_embedding([text for _, text in pending])
+            for (idx, _), step in zip(pending, grounded, strict=True):
                 slots[idx] = step
         result.steps = [s for s in slots if s is not None]
         return result
@@ -546,7 +548,7 @@ class Grounder:
         texts = list(dict.fromkeys(t for ci in indices for t in self._candidates[ci].texts))
         if not texts:
             return {}
-        return dict(zip(texts, _encode_cached(embedder, texts)))
+        return dict(zip(texts, _encode_cached(embedder, texts), strict=True))
 
     def _mentioned_objects(self, line: str) -> set[str]:
         """Objects whose name words occur in the line ("the sink" → sinkbasin_1)."""
@@ -593,8 +595,8 @@ class Grounder:
 
     def _by_embedding(self, lines: list[str]) -> list[GroundedStep]:
         if not self._candidates:
-            return [GroundedStep(l, None, 0.0, "rejected", "no admissible actions to match")
-                    for l in lines]
+            return [GroundedStep(text, None, 0.0, "rejected", "no admissible actions to match")
+                    for text in lines]
         plans: list[tuple[str, tuple[str, ...] | None, list[int], float]] = []
         for line in lines:
             spelled, ids = self._mentioned_ids(line)
@@ -609,7 +611,7 @@ class Grounder:
         assert self._embedder is not None
         line_vecs = self._embedder.encode([p[0] for p in plans])
         out: list[GroundedStep] = []
-        for line, vec, (_, names, cands, threshold) in zip(lines, line_vecs, plans):
+        for line, vec, (_, names, cands, threshold) in zip(lines, line_vecs, plans, strict=True):
             best_ci, best = -1, -1.0
             for ci in cands:
                 for text in self._candidates[ci].texts:

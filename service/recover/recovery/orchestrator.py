@@ -277,7 +277,7 @@ def _strategies(ctx: RecoveryContext) -> list[dict[str, Any]]:
         cls = str(f.get("class") or "")
         try:
             found = list(ctx.kb.strategies(cls)) if cls else []
-        except Exception:  # a KB hiccup must not cost the recovery its prompt
+        except Exception:  # noqa: BLE001 - a KB hiccup must not cost the recovery its prompt
             found = []
         for s in sorted(found, key=lambda s: (s.get("priority") is None, s.get("priority") or 0)):
             key = str(s.get("id") or s.get("instruction"))
@@ -367,7 +367,7 @@ def _action_pool(ctx: RecoveryContext, executable_now: Sequence[str]) -> list[st
         for cls in sorted({c for c in classes.values() if c}):
             try:
                 info = class_info(cls)
-            except Exception:  # an unknown class is just one without ontology capabilities
+            except Exception:  # noqa: BLE001 - an unknown class is just one without ontology capabilities
                 continue
             props_of[cls] = {PROPERTY_CAPABILITIES[p] for p in (info or {}).get("properties") or []
                              if p in PROPERTY_CAPABILITIES}
@@ -414,7 +414,7 @@ def _recover_validated(ctx: RecoveryContext) -> RecoveryResult:
                    f"US$ {client.budget.limit_usd:.2f}), no LLM call made")
     try:
         now = list(ctx.kb.admissible_actions(ctx.session_id))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a KB failure falls back to the symbolic recovery, with its reason
         return _symbolic_result(ctx, client=client,
                                 reason=f"admissible actions unavailable ({exc})")
     pool = _action_pool(ctx, now)
@@ -464,7 +464,7 @@ def _recover_validated(ctx: RecoveryContext) -> RecoveryResult:
         if plan:
             try:
                 validation = ctx.kb.validate_plan(ctx.session_id, plan)
-            except Exception as exc:  # the verifier failing is not the LLM's fault: stop
+            except Exception as exc:  # noqa: BLE001 - the verifier failing is not the LLM's fault: stop
                 rounds.append(_round_record(n, messages, text, grounding,
                                             {"valid": False, "error": str(exc)}, client,
                                             first_record))
@@ -520,7 +520,7 @@ def _recover_unvalidated(ctx: RecoveryContext) -> RecoveryResult:
         return empty("no LLM configured", None)
     try:
         now = list(ctx.kb.admissible_actions(ctx.session_id))
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - a KB failure is reported in the empty result
         return empty(f"admissible actions unavailable ({exc})", client)
     pool = _action_pool(ctx, now)
     if baseline:

@@ -96,8 +96,8 @@ _SCHEMA: tuple[str, ...] = (
          data       TEXT NOT NULL,
          PRIMARY KEY (session_id, seq))""",
     # Exactly the order of list_sessions, so a page is an index range scan.
-    "CREATE INDEX IF NOT EXISTS recover_sessions_by_time "
-    "ON recover_sessions(created_at DESC, id)",
+    ("CREATE INDEX IF NOT EXISTS recover_sessions_by_time "
+     "ON recover_sessions(created_at DESC, id)"),
 )
 
 #: What _SCHEMA creates (checked before creating anything).
