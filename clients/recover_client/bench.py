@@ -484,8 +484,8 @@ def render_table(
     for t in tasks:
         ours = "".join(f"{cell_symbol(rows.get((t, f))):>{width}}" for f in failure_order)
         paper = PAPER_TABLE4.get(t, "")
-        theirs = "".join(f"{_PAPER_SYMBOL.get(c, '?'):>{width}}" for c in paper)
-        lines.append(f"{t:5}{ours}   {theirs}")
+        paper_row = "".join(f"{_PAPER_SYMBOL.get(c, '?'):>{width}}" for c in paper)
+        lines.append(f"{t:5}{ours}   {paper_row}")
     lines += [
         "",
         ("  ✓ recovered + completed   ◐ recovered, not completed   ✗ not recovered"
@@ -582,6 +582,7 @@ def write_plot(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Rectangle
 
     rows = {(r["task"], r["failure"]): r for r in report["pairs"]}
@@ -668,7 +669,7 @@ def write_plot(
             *([Patch(color=TEAL, label="easy task")] if "easy" in ran else []),
             *([Patch(color=(0.35, 0.55, 0.75), label="complex task")] if "complex" in ran else []),
             Patch(color=RED, alpha=0.2, label=f"paper's range US$ {lo:.2f}–{hi:.2f}"),
-            plt.Line2D([], [], color="black", marker="o", ls="", markersize=4, label="paper, same pair (Table 5)"),
+            Line2D([], [], color="black", marker="o", ls="", markersize=4, label="paper, same pair (Table 5)"),
         ],
         loc="upper right",
         fontsize=8,

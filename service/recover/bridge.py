@@ -197,6 +197,9 @@ class _Engine:
                 raise PrologUnavailable(
                     "pyswip cannot load libswipl: install SWI-Prolog (apt-get install swi-prolog-nox)"
                 ) from exc
+            # Any: pyswip declares Query.nextSolution/closeQuery as `f = staticmethod(f)` after
+            # a self-less def, which mypy reads as an instance method missing its self.
+            self._Query: Any
             self._Functor, self._Variable, self._Query = Functor, Variable, Query
             Prolog._init_prolog_thread()
             self._module = PL_new_module(PL_new_atom(b"recover"))

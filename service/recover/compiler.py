@@ -73,6 +73,7 @@ from decimal import Decimal
 from pathlib import Path
 
 from rdflib import BNode, Graph, Literal, URIRef
+from rdflib.term import Identifier, Node
 from rdflib.namespace import OWL, RDF, RDFS, XSD
 
 from . import resources
@@ -473,6 +474,15 @@ def _facts(graph: Graph) -> tuple[list[Fact], list[str]]:
 # Validation.
 
 
+def _terms(nodes: Iterable[Node]) -> set[Identifier]:
+    """The terms of a graph parsed from Turtle, typed as what they are.
+
+    rdflib types a graph's terms as ``Node``, which has no ordering; every term Turtle can
+    produce is an ``Identifier`` (URIRef, BNode or Literal), ordered the way rdflib orders
+    them, so the checks below can sort them for a stable report."""
+    return {n for n in nodes if isinstance(n, Identifier)}
+
+
 def _ot_name(node: object) -> str | None:
     if isinstance(node, URIRef) and str(node).startswith(OT):
         return str(node)[len(OT):]
@@ -539,17 +549,17 @@ def validate(graph: Graph) -> list[str]:
     problems: list[str] = []
     ot = lambda local: URIRef(OT + local)  # noqa: E731 - a local shorthand
 
-    classes = set(graph.subjects(RDF.type, OWL.Class))
+    classes = _terms(graph.subjects(RDF.type, OWL.Class))
     for cls in sorted(classes):
         if (cls, RDFS.comment, None) not in graph:
             problems.append(f"class {_show(cls)} has no rdfs:comment")
         if (cls, RDFS.subClassOf, None) not in graph:
             problems.append(f"class {_show(cls)} has no rdfs:subClassOf (use owl:Thing for a root)")
-    in_hierarchy = {n for pair in graph.subject_objects(RDFS.subClassOf) for n in pair}
-    for node in sorted(n for n in in_hierarchy if _ot_name(n) is not None and n not in classes):
-        problems.append(f"{_show(node)} appears in rdfs:subClassOf but is not an owl:Class")
+    in_hierarchy = _terms(n for pair in graph.subject_objects(RDFS.subClassOf) for n in pair)
+    for term in sorted(n for n in in_hierarchy if _ot_name(n) is not None and n not in classes):
+        problems.append(f"{_show(term)} appears in rdfs:subClassOf but is not an owl:Class")
     property_types = (OWL.ObjectProperty, OWL.DatatypeProperty, OWL.AnnotationProperty)
-    for prop in sorted({p for t in property_types for p in graph.subjects(RDF.type, t)}):
+    for prop in sorted(_terms(p for t in property_types for p in graph.subjects(RDF.type, t))):
         if (prop, RDFS.comment, None) not in graph:
             problems.append(f"property {_show(prop)} has no rdfs:comment")
 
@@ -565,14 +575,14 @@ def validate(graph: Graph) -> list[str]:
     for local in sorted(used):
         problems.append(f"ot:{local} is used but never declared (e.g. in: {used[local]})")
 
-    parents: dict[URIRef, set[URIRef]] = defaultdict(set)
-    children: dict[URIRef, set[URIRef]] = defaultdict(set)
+    parents: dict[Identifier, set[URIRef]] = defaultdict(set)
+    children: dict[Identifier, set[URIRef]] = defaultdict(set)
     for child, parent in graph.subject_objects(RDFS.subClassOf):
         if isinstance(child, URIRef) and isinstance(parent, URIRef):
             parents[child].add(parent)
             children[parent].add(child)
 
-    def ancestors(cls: URIRef) -> set[URIRef]:
+    def ancestors(cls: Identifier) -> set[URIRef]:
         seen: set[URIRef] = set()
         stack = list(parents[cls])
         while stack:
@@ -586,7 +596,7 @@ def validate(graph: Graph) -> list[str]:
         if cls in ancestors(cls):
             problems.append(f"class {_show(cls)} is its own ancestor (rdfs:subClassOf cycle)")
 
-    strategies = sorted(set(graph.subjects(RDF.type, ot("RecoveryStrategy"))))
+    strategies = sorted(_terms(graph.subjects(RDF.type, ot("RecoveryStrategy"))))
     treated: set[URIRef] = set()
     for strategy in strategies:
         treated.update(o for o in graph.objects(strategy, ot("treats")) if isinstance(o, URIRef))
@@ -617,11 +627,11 @@ def validate(graph: Graph) -> list[str]:
         for target in targets:
             if target not in failure_classes:
                 problems.append(f"strategy {label} treats {_show(target)}, not a Failure subclass")
-        for prop, kind in (("priority", "integer"), ("instruction", "string"),
-                           ("template", "string"), ("edit", "plan edit")):
-            values = list(graph.objects(strategy, ot(prop)))
+        for prop_name, kind in (("priority", "integer"), ("instruction", "string"),
+                                ("template", "string"), ("edit", "plan edit")):
+            values = list(graph.objects(strategy, ot(prop_name)))
             if len(values) != 1:
-                problems.append(f"strategy {label} needs exactly one ot:{prop} ({kind}), "
+                problems.append(f"strategy {label} needs exactly one ot:{prop_name} ({kind}), "
                                 f"has {len(values)}")
         for value in graph.objects(strategy, ot("priority")):
             if not (isinstance(value, Literal) and isinstance(value.toPython(), int)):

@@ -110,7 +110,7 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
     occurred = occurred_step is not None
     wanted = FAMILY_CLASSES.get(ep.family, (ep.record.get("failure") or "",))
     det = None
-    if occurred:
+    if occurred_step is not None:
         det = next(((s, v, r, c) for s, v, r, c in reports if occurred_step <= s <= occurred_step + 1), None)
     row.update(occurred=occurred, occurred_step=occurred_step, detected=det is not None,
                detected_step=det[0] if det else None, detected_classes=det[3] if det else [],
@@ -118,7 +118,7 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
                recovery_strategy=((det[2] or {}).get("strategy") if det and isinstance(det[2], Mapping) else None),
                recovered=bool(occurred and done), false_positive=False,
                early_reports=sum(1 for s, *_ in reports if occurred and s < (occurred_step or 0)))
-    if not occurred:
+    if occurred_step is None:
         row["reason"] = "the injected fault never fired in the kitchen (the plan changed before its step)"
         return row
     if det is None:

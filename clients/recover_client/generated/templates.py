@@ -461,15 +461,15 @@ def store_closed(rng: random.Random, *, swappable: bool = False) -> Spec:
         items.append((kb.add(t, "open", states=states), kb.one(rng.choice(_STORE_IN[kind])), t))
     distractors(kb, {t for _, _, t in items})
     pb = PlanBuilder(kb)
-    states: dict[str, list[str]] = {}
+    goal_states: dict[str, list[str]] = {}
     triples = []
     for oid, box, _ in items:
         pb.fetch(oid)
         pb.put(oid, box)
-        states[box] = ["closed"]
+        goal_states[box] = ["closed"]
         triples.append([oid, "inside", box])
     return _with(kb, Spec("store_closed", "+".join(t for _, _, t in items), "Put things away.", kb.scene, pb.plan,
-                {"states": states, "triples": triples}, [o for o, _, _ in items],
+                {"states": goal_states, "triples": triples}, [o for o, _, _ in items],
                 roles={"item": items[0][0], "box": items[0][1]}))
 
 

@@ -437,6 +437,7 @@ def session_page(detail: Mapping[str, Any], events: Sequence[Mapping[str, Any]],
                            if v.get("explanation") and not ok else "")
                         + "</div></td></tr>")
     body.append("</tbody></table>")
+    focus: set[str]
     if chosen == 0:
         obs, focus, label = initial["observation"], set(), "initial observation"
         alert = evidence_objects(pc_failures)

@@ -222,7 +222,7 @@ class Checker:
                     f"{where_triples}.{i}: a triple is [subject, relation, object]",
                     details={"field": f"{where_triples}.{i}"},
                 )
-        triples = self.triples(triples_in, where=where_triples)  # type: ignore[arg-type]
+        triples = self.triples(triples_in, where=where_triples)
         classes = {o["id"]: o["class"] for o in objects}
         self._possible_scene(triples, classes, where=where_triples)
         if not any(p == "inside" and o == GRIPPER for _, p, o in triples):

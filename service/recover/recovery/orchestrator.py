@@ -123,7 +123,7 @@ class RecoveryContext:
     kb: KnowledgeBaseLike
     session_id: str
     mode: Mode | ModeName
-    failures: list[Mapping[str, Any]]
+    failures: Sequence[Mapping[str, Any]]
     symbolic: Mapping[str, Any] | None
     remaining_plan: list[Any]
     task: Mapping[str, Any]

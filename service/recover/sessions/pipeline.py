@@ -320,7 +320,7 @@ class StepPipeline:
             if fallback_reason:
                 reason = f"{fallback_reason}; no symbolic recovery either"
             return Recovery.none(reason), remaining, None
-        made = (Recovery.from_kb(chosen, adopted=False) if chosen is symbolic
+        made = (Recovery.from_kb(chosen, adopted=False) if symbolic is not None and chosen is symbolic
                 else Recovery.from_orchestrator(chosen, adopted=False))
         plan, validated = made.plan, made.validated
         # A validated recovery may be empty: nothing is left to do (the vegan's egg is left
