@@ -433,7 +433,8 @@ class Series:
     stopped: str | None = None
 
 
-def _median_window(fn: Callable[[RecordedStep], Any], steps: Sequence[RecordedStep], budget_s: float) -> tuple[float, int]:
+def _median_window(fn: Callable[[RecordedStep], Any], steps: Sequence[RecordedStep],
+                   budget_s: float) -> tuple[float, int]:
     times: list[float] = []
     t_end = time.perf_counter() + budget_s
     for s in steps:

@@ -369,8 +369,10 @@ def _effect_missing_or_reported(p: _P, target_var: str, kinds: Sequence[str] | N
     o = p.v("o")
     branches = {
         "pick_up": f"?a a <{{act:pick_up}}> ; d:arg1 {o} . FILTER NOT EXISTS {{ {p.held('?post', o)} }} ",
-        "put_in": f"?a a <{{act:put_in}}> ; d:arg1 {o} ; d:arg2 {t} . FILTER NOT EXISTS {{ {p.support('?post', o, t)} }} ",
-        "put_on": f"?a a <{{act:put_on}}> ; d:arg1 {o} ; d:arg2 {t} . FILTER NOT EXISTS {{ {p.support('?post', o, t)} }} ",
+        "put_in": (f"?a a <{{act:put_in}}> ; d:arg1 {o} ; d:arg2 {t} . "
+                   f"FILTER NOT EXISTS {{ {p.support('?post', o, t)} }} "),
+        "put_on": (f"?a a <{{act:put_on}}> ; d:arg1 {o} ; d:arg2 {t} . "
+                   f"FILTER NOT EXISTS {{ {p.support('?post', o, t)} }} "),
     }
     for name, st in (("open_obj", "open"), ("close_obj", "closed"), ("toggle_on", "toggled_on"),
                      ("toggle_off", "toggled_off"), ("slice_obj", "sliced")):
@@ -461,7 +463,8 @@ def _build_rules() -> list[Rule]:
     put_ok = (
         "?n d:arg1 ?o ; d:arg2 ?r . " + p.known("?post", "?o") + p.known("?post", "?r")
         + p.reachable("?post", "?r") + p.held("?post", "?o") + p.prop("?r", "Receptacle")
-        + f"FILTER NOT EXISTS {{ {p.prop('?r', 'SingleSlot', lacks=False)}{p.support('?post', occ, '?r')}FILTER({occ} != ?o) }} "
+        + f"FILTER NOT EXISTS {{ {p.prop('?r', 'SingleSlot', lacks=False)}"
+        + f"{p.support('?post', occ, '?r')}FILTER({occ} != ?o) }} "
     )
     put_in_open = f"FILTER NOT EXISTS {{ {p.state('?post', '?r', 'closed')} }} "
     dirty_container = p.prop("?o", "Food") + p.prop("?r", "Dirtyable") + p.state("?post", "?r", "dirty")
@@ -471,7 +474,8 @@ def _build_rules() -> list[Rule]:
     toggle_branch = (
         "?n a <{act:toggle_on}> ; d:arg1 ?m . " + p.known("?post", "?m") + p.reachable("?post", "?m")
         + p.prop("?m", "Toggleable") + f"FILTER NOT EXISTS {{ {p.state('?post', '?m', 'toggled_on')} }} "
-        + f"FILTER NOT EXISTS {{ {p.prop('?m', 'Openable', lacks=False)}{p.prop('?m', 'HeatSource', lacks=False)}{p.state('?post', '?m', 'open')} }} "
+        + f"FILTER NOT EXISTS {{ {p.prop('?m', 'Openable', lacks=False)}"
+        + f"{p.prop('?m', 'HeatSource', lacks=False)}{p.state('?post', '?m', 'open')} }} "
         + p.prop("?m", "CoffeeSource") + p.contents("?post", "?c", "?m") + p.prop("?c", "Fillable")
         + p.state("?post", "?c", "dirty")
     )
@@ -480,9 +484,11 @@ def _build_rules() -> list[Rule]:
         "?n a <{act:pour}> ; d:arg1 ?o ; d:arg2 ?tg . " + p.known("?post", "?o") + p.known("?post", "?tg")
         + p.reachable("?post", "?tg") + p.held("?post", "?o")
         + p.tri("?post", "?o", "d:hasState", liquid)
-        + f"FILTER({liquid} = d:state_filled_with_water || {liquid} = d:state_filled_with_coffee || {liquid} = d:state_filled_with_wine) "
+        + f"FILTER({liquid} = d:state_filled_with_water || {liquid} = d:state_filled_with_coffee"
+        + f" || {liquid} = d:state_filled_with_wine) "
         + p.prop("?tg", "Fillable")
-        + "FILTER NOT EXISTS { ?tg a/rdfs:subClassOf* ot:SinkBasin . } FILTER NOT EXISTS { ?tg a/rdfs:subClassOf* ot:Sink . } "
+        + "FILTER NOT EXISTS { ?tg a/rdfs:subClassOf* ot:SinkBasin . } "
+        + "FILTER NOT EXISTS { ?tg a/rdfs:subClassOf* ot:Sink . } "
         + p.state("?post", "?tg", "dirty")
     )
     at = p.v("at")

@@ -638,7 +638,9 @@ def write_plot(
 
     ax = fig.add_subplot(gs[2])
     costs = [float(r["cost_usd"]) for r in report["pairs"]]
-    labels = [f"{r['task']}.{failure_order.index(r['failure']) + 1 if r['failure'] in failure_order else '?'}" for r in report["pairs"]]
+    labels = [f"{r['task']}."
+              f"{failure_order.index(r['failure']) + 1 if r['failure'] in failure_order else '?'}"
+              for r in report["pairs"]]
     colours = [TEAL if r["task"] in EASY_TASKS else (0.35, 0.55, 0.75) for r in report["pairs"]]
     xs = list(range(len(costs)))
     ax.bar(xs, costs, color=colours, width=0.8)

@@ -864,8 +864,9 @@ def _auto_inject(task: dict[str, Any], failure: str, seed: int,
         raise ValueError(f"{failure}: the plan has no interaction to inject into")
     if failure == "failed_action":
         k = interact[seed % len(interact)]
-        return [fault(k, "no_effect")], task, {"failure": "ActionExecutionFailure", "expected_step": k,
-                                               "mechanism": f"step {k} ({plan[k - 1]}) reports success but has no effect"}
+        return [fault(k, "no_effect")], task, {
+            "failure": "ActionExecutionFailure", "expected_step": k,
+            "mechanism": f"step {k} ({plan[k - 1]}) reports success but has no effect"}
     if specified is not None:
         idx = [int(specified)] if isinstance(specified, int) else [int(i) for i in specified]
         removed = [i + 1 for i in idx]  # REFLECT indexes actions from 0

@@ -73,8 +73,8 @@ from decimal import Decimal
 from pathlib import Path
 
 from rdflib import BNode, Graph, Literal, URIRef
-from rdflib.term import Identifier, Node
 from rdflib.namespace import OWL, RDF, RDFS, XSD
+from rdflib.term import Identifier, Node
 
 from . import resources
 
@@ -337,8 +337,9 @@ def extra_output_path(extra: Sequence[Path], cache_dir: Path | None = None) -> P
     The key hashes the extra files' resolved paths, so each configuration has its own file
     (two labs on one machine do not overwrite each other) while the content digest inside the
     file still decides staleness.  ``cache_dir`` defaults to :func:`recover.resources.cache_dir`
-    (``~/.cache/recover/ontology``, or a temp dir when that cannot be written).  The directory holds only ``ontothor.pl``, because the
-    bridge points Prolog's ``recover_ontology`` search path at it.
+    (``~/.cache/recover/ontology``, or a temp dir when that cannot be written).  The directory
+    holds only ``ontothor.pl``, because the bridge points Prolog's ``recover_ontology`` search
+    path at it.
     """
     if cache_dir is None:
         cache_dir = resources.cache_dir()

@@ -26,7 +26,8 @@ def _fresh_settings():
 
 def _one_session(app) -> str:
     with RecoverClient(app=app) as client:
-        sid = client.create_session({"name": "walk", "goal": "Walk to the fridge.", "plan": ["navigate_to_obj(fridge_1)"]})["id"]
+        sid = client.create_session({"name": "walk", "goal": "Walk to the fridge.",
+                                     "plan": ["navigate_to_obj(fridge_1)"]})["id"]
         assert client.get_session(sid)["id"] == sid
     return sid
 

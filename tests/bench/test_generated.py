@@ -118,7 +118,8 @@ def test_detection_window(suite: list[Any]) -> None:
         trace.append({"held": kitchen.world.held})
 
     def verdicts(at: int) -> list[dict[str, Any]]:
-        return [{"step": i, "failures": ([{"class": "DroppingObjFailure", "explanation": "dropped"}] if i == at else [])}
+        dropped = [{"class": "DroppingObjFailure", "explanation": "dropped"}]
+        return [{"step": i, "failures": (dropped if i == at else [])}
                 for i in range(1, len(e.task["plan"]) + 1)]
 
     on_time = judge_episode(e, _fake_result(verdicts(k + 1)), kitchen, trace, taxonomy=tax, seconds=0)
@@ -293,7 +294,8 @@ def test_nothing_depends_on_our_naming() -> None:
         for e in picked.values():
             a = run_episode(client, e, mode="symbolic", taxonomy=tax)
             b = run_episode(client, with_thor_ids(e), mode="symbolic", taxonomy=tax)
-            assert {k: a.get(k) for k in keys} == {k: b.get(k) for k in keys}, (e.eid, e.family, a.get("reason"), b.get("reason"))
+            assert {k: a.get(k) for k in keys} == {k: b.get(k) for k in keys}, \
+                (e.eid, e.family, a.get("reason"), b.get("reason"))
 
 
 def test_recovery_plans_do_not_depend_on_product_naming() -> None:

@@ -60,7 +60,8 @@ def _fail(cls: str, categories: list[str] | None = None) -> dict[str, Any]:
 
 
 def _ok_step(n: int) -> dict[str, Any]:
-    return {"action": "navigate_to_obj(x)", "response": {"step": n, "status": "success", "failures": [], "recovery": None}}
+    return {"action": "navigate_to_obj(x)",
+            "response": {"step": n, "status": "success", "failures": [], "recovery": None}}
 
 
 def _failed_step(n: int, cls: str, *, validated: bool = True, plan: list[str] | None = None) -> dict[str, Any]:

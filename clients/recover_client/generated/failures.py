@@ -268,7 +268,8 @@ def _wrong_liquid(spec: Spec, task: dict[str, Any], oracle: dict[str, Any], rng:
         t = copy.deepcopy(task)
         te = _entry(t, oid)
         assert te is not None
-        te["states"] = [s for s in te["states"] if s != "empty" and not s.startswith("filled_with_")] + [f"filled_with_{liquid}"]
+        te["states"] = ([s for s in te["states"] if s != "empty" and not s.startswith("filled_with_")]
+                        + [f"filled_with_{liquid}"])
         made = _plan_made("WrongLiquid", t, oracle, f"{oid} starts filled with {liquid}; the goal needs "
                           + ("water" if "filled_with_water" in states else "it empty"), object=oid, liquid=liquid)
         if made:
@@ -280,7 +281,8 @@ _FOREIGN = ("Apple", "Tomato", "SaltShaker", "Spoon", "Potato", "DishSponge")
 
 
 def _foreign_object(spec: Spec, task: dict[str, Any], oracle: dict[str, Any], rng: random.Random) -> Made | None:
-    used = {str(e["type"]) for e in task["scene"]["objects"] if e["id"] in spec.objects or e["id"] in spec.roles.values()}
+    used = {str(e["type"]) for e in task["scene"]["objects"]
+            if e["id"] in spec.objects or e["id"] in spec.roles.values()}
     for box in (oracle.get("exclusive") or {}):
         e = _entry(task, box)
         if e is None:
@@ -459,7 +461,8 @@ def make(family: str | None, spec: Spec, eid: str, rng: random.Random) -> Made |
     # and a start AI2-THOR could not produce is no test (injection.py may shut a knife or an
     # egg into a cabinet, which its placement restrictions forbid)
     if family == "OccupiedByLiquidFailure":  # only what can be emptied (not a house plant)
-        found = [c for c in found if class_of(str((_entry(c.task, str(c.details.get("object"))) or {}).get("type"))).pickupable]
+        found = [c for c in found
+                 if class_of(str((_entry(c.task, str(c.details.get("object"))) or {}).get("type"))).pickupable]
     found = [c for c in found if _placeable_start(c.task)
              and (family == "DietaryConstraintsViolationFailure" or _derails(c.task, oracle, c.faults))]
     if not found:

@@ -165,7 +165,8 @@ def resolve_in_world(task: Mapping[str, Any], oracle: Mapping[str, Any], world: 
         if n in world.objects:
             continue
         cls = readable_class(n)
-        cand = sorted(o.id for o in world.objects.values() if o.type == cls and o.id not in literal and o.id not in used)
+        cand = sorted(o.id for o in world.objects.values()
+                      if o.type == cls and o.id not in literal and o.id not in used)
         if cand:
             out[n] = cand[0]
             used.add(cand[0])
@@ -188,8 +189,8 @@ def readable_products(task: dict[str, Any], extra: list[dict[str, Any]]) -> dict
     for a in task["plan"]:
         order += [x for x in parse_action(a).args if x not in order]
     success = task.get("success") or {}
-    order += [v for v in list(success.get("states") or {}) + [x for t in success.get("triples") or [] for x in (t[0], t[2])]
-              if v not in order]
+    named = [x for t in success.get("triples") or [] for x in (t[0], t[2])]
+    order += [v for v in list(success.get("states") or {}) + named if v not in order]
     for oid in order:
         if oid in mapping or oid in scene_ids or kitchen_product(oid) is None:
             continue

@@ -147,11 +147,13 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
                        and not _recovery_ok(r2, require_validated=True)), None)
         if nested:
             why = (nested[2] or {}).get("reason") if isinstance(nested[2], Mapping) else None
-            row["reason"] = f"no recovery: {why or _first_expl(nested[1])} (nested {', '.join(nested[3])} at step {nested[0]})"
+            row["reason"] = (f"no recovery: {why or _first_expl(nested[1])} "
+                             f"(nested {', '.join(nested[3])} at step {nested[0]})")
         elif result.stopped == "step_bound":
             row["reason"] = "step budget exhausted (3 x plan + 20) before the goal"
         else:
-            row["reason"] = f"recovery did not reach the goal: {'; '.join(unmet[:2])}" + (f" ({refused})" if refused else "")
+            row["reason"] = (f"recovery did not reach the goal: {'; '.join(unmet[:2])}"
+                             + (f" ({refused})" if refused else ""))
     return row
 
 
@@ -243,7 +245,8 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
               f"   (of {s['recoverable']} recoverable: {_pct(s['recovered'], s['recoverable'])})"),
              f"  completed  {s['completed']:4d}/{s['episodes']:<4d} {_pct(s['completed'], s['episodes'])}",
              f"  false positives {s['false_positives']} in {s['clean']} clean episodes", "",
-             f"  {'family':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'cls':>4s} {'rcv?':>4s} {'rec':>4s} {'done':>4s}  det%   rec%"]
+             (f"  {'family':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'cls':>4s} {'rcv?':>4s} {'rec':>4s} "
+              f"{'done':>4s}  det%   rec%")]
     for f, c in doc["by_family"].items():
         lines.append(f"  {f:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['class_match']:4d} "
                      f"{c['recoverable']:4d} {c['recovered']:4d} {c['completed']:4d} "
@@ -251,7 +254,8 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
                      + (f"  FP {c['false_positives']}/{c['clean']}" if f == CLEAN else ""))
     lines += ["", f"  {'template':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'rec':>4s} {'done':>4s}"]
     for t, c in doc["by_template"].items():
-        lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} {c['completed']:4d}")
+        lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} "
+                     f"{c['completed']:4d}")
     lines += ["", f"  {'ids':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'rec':>4s} {'done':>4s}  det%   rec%  FP"]
     for t, c in doc["by_id_style"].items():
         lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} "
@@ -261,7 +265,8 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
     for reason, ids in list(doc["misses"].items())[:misses]:
         lines.append(f"  {len(ids):4d}  {reason}  [{', '.join(ids[:3])}{', …' if len(ids) > 3 else ''}]")
     if e["skipped_variants"]:
-        lines += ["", "  skipped template variants (kitchen types missing):"] + [f"    {x}" for x in e["skipped_variants"]]
+        lines += ["", "  skipped template variants (kitchen types missing):"]
+        lines += [f"    {x}" for x in e["skipped_variants"]]
     return "\n".join(lines)
 
 

@@ -251,7 +251,8 @@ def food_in_appliance(rng: random.Random) -> Spec:
     return _with(kb, Spec("food_in_appliance", f"{ftype}/{dtype}/{appliance}",
                 f"Put the {ftype.lower()} in a {dtype.lower()} into the {appliance.lower()}.", kb.scene, pb.plan,
                 {"states": states, "triples": [[food, _rel(dish, kb), dish], [dish, "inside", app]]},
-                [food, dish, app], roles={"food": food, "dish": dish, "heater" if appliance == "Microwave" else "box": app},
+                [food, dish, app],
+                roles={"food": food, "dish": dish, "heater" if appliance == "Microwave" else "box": app},
                 oracle={"exclusive": {dish: [food]}}, spares=spares))
 
 
@@ -430,7 +431,8 @@ def serve_diet(rng: random.Random, *, violate: bool = False, failure: str | None
     oracle: dict[str, Any] = {"exclusive": {plate: list(foods)}}
     if bad:
         oracle = {"forbidden": [bad]}
-    return _with(kb, Spec("serve_diet", f"{hclass}/{'+'.join(ftypes)}", f"Serve {', '.join(ftypes)} on a plate to a {hclass} guest.",
+    return _with(kb, Spec("serve_diet", f"{hclass}/{'+'.join(ftypes)}",
+                f"Serve {', '.join(ftypes)} on a plate to a {hclass} guest.",
                 kb.scene, pb.plan, succ, [plate, *foods], humans=[human],
                 roles={"dish": plate, "food": foods[0], **({"forbidden": bad} if bad else {})},
                 oracle=oracle, spares=spares))
@@ -507,7 +509,8 @@ def switch_device(rng: random.Random, *, device: str | None = None) -> Spec:
         dev = kb.add(dtype, kb.names["sidetable"][0]) if "sidetable" in kb.names else kb.add(dtype, "open")
     on_at_start = dtype in ("Faucet",) or (dtype != "Faucet" and rng.random() < 0.3)
     e = kb.entry(dev)
-    e["states"] = [s for s in e["states"] if not s.startswith("toggled")] + (["toggled_on"] if on_at_start else ["toggled_off"])
+    e["states"] = ([s for s in e["states"] if not s.startswith("toggled")]
+                   + (["toggled_on"] if on_at_start else ["toggled_off"]))
     if dtype == "Television":
         remote = kb.add("RemoteControl", kb.names["sofa"][0], states=[])
     distractors(kb, {dtype})
@@ -520,7 +523,8 @@ def switch_device(rng: random.Random, *, device: str | None = None) -> Spec:
     if remote:
         pb.put(remote, kb.names["sofa"][0])
         triples.append([remote, "on_top_of", kb.names["sofa"][0]])
-    return _with(kb, Spec("switch_device", f"{dtype}/{'off' if on_at_start else 'on'}", f"Switch the {dtype} {'off' if on_at_start else 'on'}.",
+    return _with(kb, Spec("switch_device", f"{dtype}/{'off' if on_at_start else 'on'}",
+                f"Switch the {dtype} {'off' if on_at_start else 'on'}.",
                 kb.scene, pb.plan, {"states": states, "triples": triples}, [dev], roles={"device": dev}))
 
 

@@ -94,7 +94,8 @@ _TABLE: list[ObjectClass] = [
        size=(0.45, 0.6, 0.9), mass=0),
     _c("Drawer", receptacle="container", openable=True, bulky=True, material="Wood",
        size=(0.5, 0.2, 0.4), mass=0),
-    _c("GarbageCan", moveable=True, receptacle="container", bulky=True, material="Plastic", size=(0.35, 0.4, 0.35), mass=0),
+    _c("GarbageCan", moveable=True, receptacle="container", bulky=True, material="Plastic",
+       size=(0.35, 0.4, 0.35), mass=0),
     _c("Sink", receptacle="container", bulky=True, material="Metal", size=(0.6, 0.3, 0.5), mass=0),
     _c("SinkBasin", receptacle="container", bulky=True, material="Metal", size=(0.5, 0.18, 0.4), mass=0),
     _c("Faucet", toggleable=True, water_source=True, bulky=True, material="Metal",
@@ -274,7 +275,8 @@ COMPATIBLE_RECEPTACLES: dict[str, frozenset[str]] = {
                   "CounterTop GarbageCan",
         "PotatoSliced": "Pot Pan Bowl Microwave Fridge Plate Sink SinkBasin DiningTable TVStand CoffeeTable "
                         "SideTable CounterTop GarbageCan",
-        "Tomato": "DiningTable TVStand CoffeeTable SideTable CounterTop Sink SinkBasin Pot Bowl Fridge GarbageCan Plate",
+        "Tomato": ("DiningTable TVStand CoffeeTable SideTable CounterTop Sink SinkBasin Pot Bowl Fridge "
+                   "GarbageCan Plate"),
         "TomatoSliced": "DiningTable CounterTop TVStand CoffeeTable SideTable Sink SinkBasin Pot Bowl Fridge "
                         "GarbageCan Plate",
         # Cookware and tableware
