@@ -43,16 +43,17 @@ from __future__ import annotations
 
 import atexit
 import json
-import os
 import re
 import shutil
 import subprocess
 import threading
 import time
 from collections import deque
-from concurrent.futures import Future, TimeoutError as FutureTimeout
+from collections.abc import Callable
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as FutureTimeout
 from pathlib import Path
-from typing import Any, Callable, Literal
+from typing import Any, Literal
 
 __all__ = [
     "PrologBridge",
@@ -68,7 +69,7 @@ __all__ = [
 ]
 
 # The repository's top-level prolog/ from a checkout, recover/_data/prolog from a wheel.
-from .resources import prolog_dir as _prolog_dir  # noqa: E402
+from .resources import prolog_dir as _prolog_dir
 
 PROLOG_DIR = _prolog_dir()
 JANUS_MIN_VERSION = (9, 1, 12)
@@ -226,9 +227,10 @@ class _Engine:
     def _float(self, seconds: float) -> Any:
         """``seconds`` as a Prolog float term: pyswip converts only ints, and rounding a
         time limit of 0.3 s up to 1 s (or 1.4 s down to 1 s) would make limits lie."""
+        import ctypes
+
         from pyswip.core import PL_new_term_ref, _lib
         from pyswip.easy import Term
-        import ctypes
 
         put = _lib.PL_put_float
         put.argtypes = [ctypes.c_size_t, ctypes.c_double]
@@ -271,7 +273,7 @@ class _Job:
     """One queued request: what to run, its answer, the latest instant it may start
     (``deadline``), and how long it may run (``limit``)."""
 
-    __slots__ = ("fn", "future", "deadline", "limit", "op", "key", "urgent")
+    __slots__ = ("deadline", "fn", "future", "key", "limit", "op", "urgent")
 
     def __init__(self, fn: Callable[[_Engine, float], Any], future: Future[Any],
                  deadline: float, limit: float, op: str = "job", key: str | None = None,
@@ -603,7 +605,7 @@ class PrologBridge:
     def close(self) -> None:
         """Release this handle. The shared engine lives until the process exits."""
 
-    def __enter__(self) -> "PrologBridge":
+    def __enter__(self) -> PrologBridge:
         return self
 
     def __exit__(self, *exc: object) -> None:

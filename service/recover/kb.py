@@ -20,9 +20,10 @@ The compiled ontology is regenerated from ``ontology_ttl/`` when it is stale
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 from . import resources
 from .actions import Action as ParsedAction
@@ -184,7 +185,7 @@ class KnowledgeBase:
         compile_if_stale: bool = True,
         backend: str | None = None,
         time_limit_s: float | None = None,
-    ) -> "KnowledgeBase":
+    ) -> KnowledgeBase:
         """Compile the ontology if stale, load ``prolog/`` and start the worker thread.
 
         ``ontology_dir`` points at a directory holding another compiled ``ontothor.pl``

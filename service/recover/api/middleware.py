@@ -112,7 +112,7 @@ class BodyTimeout:
                 deadline = loop.time() + self.seconds
             try:
                 message = await asyncio.wait_for(receive(), max(0.0, deadline - loop.time()))
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 raise _BodyTimedOut() from None
             if message.get("type") != "http.request" or not message.get("more_body", False):
                 finished = True
