@@ -105,6 +105,8 @@ unmet_(put_in(O, R), S, U) :- put_unmet(O, R, S, U).
 unmet_(put_on(O, R), S, U) :- put_unmet(O, R, S, U).
 unmet_(open_obj(O), S, not_openable(O)) :- \+ obj_prop(S, O, 'Openable').
 unmet_(open_obj(O), S, already_open(O)) :- has_state(S, O, open).
+unmet_(open_obj(O), S, must_be_off(O)) :-        % AI2-THOR: a running microwave stays shut
+    obj_prop(S, O, 'Openable'), obj_prop(S, O, 'HeatSource'), has_state(S, O, toggled_on).
 unmet_(close_obj(O), S, not_openable(O)) :- \+ obj_prop(S, O, 'Openable').
 unmet_(close_obj(O), S, already_closed(O)) :- has_state(S, O, closed).
 unmet_(toggle_on(O), S, not_toggleable(O)) :- \+ obj_prop(S, O, 'Toggleable').

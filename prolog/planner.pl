@@ -52,7 +52,7 @@ broken one is replaced by a fit object of its class that no other goal names.
 :- use_module(library(heaps), [empty_heap/1, add_to_heap/4, get_from_heap/4]).
 :- use_module(library(nb_set), [empty_nb_set/1, add_nb_set/3]).
 :- use_module(library(option), [option/3]).
-:- use_module(ontology, [subclass_of/2, class_property/2]).
+:- use_module(ontology, [subclass_of/2, class_property/2, can_be_placed_in/2]).
 :- use_module(library(ordsets), [ord_subtract/3]).
 :- use_module(scene_state).
 :- use_module(action_model).
@@ -154,10 +154,11 @@ extra_hold(Extra, S) :-
 
 %! fit_served(+Goals, +Extra, +Scene) is semidet.
 %  What unmet_goals/3 allows, made strict where a client checks ids: a goal
-%  object that is not broken serves its own goals (a dirty one is washed, the
-%  goal "the mug is clean" is not met by another mug); only a broken one is
-%  replaced, by a fit (neither broken nor dirty) object of its class that no
-%  other goal names (two goals never share one slice).  Goals on products not
+%  object that is usable serves its own goals (a dirty mug is washed, the
+%  goal "the mug is clean" is not met by another mug); only an unusable one
+%  (unusable/2: broken, or dirty food that cannot be washed) is replaced, by a
+%  fit (neither broken nor dirty) object of its class that no other goal names
+%  (two goals never share one slice).  Goals on products not
 %  made yet (absent, or `unmade`) are left to project/4.
 fit_served(Goals, Extra, S) :-
     findall(Id, ( member(G, Goals), goal_obj(G, Id) ), Ids0), sort(Ids0, Ids),
@@ -166,13 +167,24 @@ fit_served(Goals, Extra, S) :-
 served_fit(G, Ids, S) :-
     goal_subject(G, Id),
     (   not_made(S, Id) -> true
-    ;   \+ has_state(S, Id, broken) -> goal_true_for(G, Id, Ids, S)
+    ;   \+ unusable(S, Id) -> goal_true_for(G, Id, Ids, S)
     ;   obj_class(S, Id, C), obj_class(S, X, C), X \== Id, fit(S, X),
         \+ memberchk(X, Ids), goal_true_for(G, X, Ids, S)
     ->  true
     ).
 
 fit(S, X) :- \+ has_state(S, X, broken), \+ has_state(S, X, dirty).
+
+%! unusable(+Scene, +Obj) is semidet.
+%  Obj cannot serve its goals any more, so a fit object of its class serves
+%  them instead: it is broken, or it is food that got dirty and cannot be
+%  washed (no sink basin of the scene takes its class: AI2-THOR's slices do
+%  not go into a sink), such as a slice that fell on the floor.  A dirty mug
+%  is washed, not replaced.
+unusable(S, X) :- has_state(S, X, broken), !.
+unusable(S, X) :-
+    has_state(S, X, dirty), obj_prop(S, X, 'Food'), obj_class(S, X, C),
+    \+ ( obj_class(S, _Basin, BC), subclass_of(BC, 'SinkBasin'), can_be_placed_in(C, BC) ).
 
 % A product an action makes (a slice, a cracked egg) that is not made yet:
 % absent from the scene, or declared with the state `unmade`.
@@ -221,7 +233,7 @@ derived_base(S, Id, B) :-
 relevant_objects(S, Goals, Hints, Ids) :-
     findall(X, ( member(G, Goals), goal_obj(G, Id), goal_object(S, Id, X) ), Xs0),
     findall(X, ( member(X, Hints), atom(X), obj_class(S, X, _) ), Xs1),
-    findall(Y, ( member(X, Xs0), has_state(S, X, broken), obj_class(S, X, C),
+    findall(Y, ( member(X, Xs0), unusable(S, X), obj_class(S, X, C),
                  obj_class(S, Y, C), fit(S, Y) ), Subs),
     findall(T, tool(S, Goals, T), Tools0),
     ( counter(S, Xs0, Ct) -> Tools = [Ct|Tools0] ; Tools = Tools0 ),
@@ -429,7 +441,7 @@ subject_cost(S, Goals, Id, C0, C) :-
 % made from, plus what makes it.
 candidate_for(S, Id, X, Pen) :-
     (   obj_class(S, Id, C), \+ has_state(S, Id, unmade)
-    ->  (   \+ has_state(S, Id, broken) -> X = Id, Pen = 0
+    ->  (   \+ unusable(S, Id) -> X = Id, Pen = 0
         ;   obj_class(S, X, C), X \== Id, fit(S, X), Pen = 1
         )
     ;   derived_base(S, Id, X), \+ has_state(S, X, broken),

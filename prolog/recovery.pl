@@ -542,6 +542,7 @@ achievers(not_holding(O), SB, _, [put_on(H, C), pick_up(O)]) :- held(SB, H), H \
 achievers(receptacle_closed(R), _, _, [open_obj(R)]).
 achievers(enclosed(_, R), _, _, [open_obj(R)]).
 achievers(must_be_closed(O), _, _, [close_obj(O)]).
+achievers(must_be_off(O), _, _, [toggle_off(O)]).
 achievers(already_off(O), _, _, [toggle_on(O)]).
 achievers(already_on(O), _, _, [toggle_off(O)]).
 achievers(already_open(O), _, _, [close_obj(O)]).

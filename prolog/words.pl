@@ -32,6 +32,7 @@ unmet_text_(already_off(O), T) :- format(string(T), "~w is not on", [O]).
 unmet_text_(already_on(O), T) :- format(string(T), "~w is already on", [O]).
 unmet_text_(no_slicing_tool, "the robot holds no knife").
 unmet_text_(must_be_closed(O), T) :- format(string(T), "~w must be closed to run", [O]).
+unmet_text_(must_be_off(O), T) :- format(string(T), "~w is running: it must be switched off before it is opened", [O]).
 unmet_text_(not_made(O), T) :- format(string(T), "~w does not exist yet and no earlier step makes it", [O]).
 unmet_text_(incompatible(O, R), T) :- format(string(T), "~w cannot be put in or on ~w (not a receptacle it fits)", [O, R]).
 unmet_text_(navigate_to_held(O), T) :- format(string(T), "~w is in the gripper: the robot cannot walk to it", [O]).

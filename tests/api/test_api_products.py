@@ -142,3 +142,61 @@ def test_dirty_food_that_cannot_be_washed_is_said_so(post) -> None:  # type: ign
     pc = s["plan_check"]
     assert [f["class"] for f in pc["failures"]] == ["DirtyObjFailure"], pc
     assert not pc["adopted"] and "cannot be washed" in pc["recovery"]["reason"], pc["recovery"]
+
+
+def test_dirty_food_that_cannot_be_washed_is_replaced_by_a_clean_one(post) -> None:  # type: ignore[no-untyped-def]
+    # the same fallen slice, with a clean one on the counter: that one is served instead
+    obs = {"objects": [{"id": "breadsliced_3", "class": "BreadSliced", "states": ["dirty"]},
+                       {"id": "breadsliced_4", "class": "BreadSliced", "states": ["clean"]},
+                       {"id": "plate_2", "class": "Plate", "states": ["clean"]},
+                       {"id": "floor_1", "class": "Floor", "states": []},
+                       {"id": "countertop_1", "class": "CounterTop", "states": []},
+                       {"id": "sinkbasin_1", "class": "SinkBasin", "states": []},
+                       {"id": "faucet_1", "class": "Faucet", "states": ["toggled_off"]}],
+           "triples": [["breadsliced_3", "on_top_of", "floor_1"], ["breadsliced_4", "on_top_of", "countertop_1"],
+                       ["plate_2", "on_top_of", "countertop_1"],
+                       ["faucet_1", "near", "sinkbasin_1"], ["nothing", "inside", "robot_gripper"]]}
+    task = {"name": "Serve the slice", "plan": ["navigate_to_obj(breadsliced_3)", "pick_up(breadsliced_3)",
+                                                 "navigate_to_obj(plate_2)", "put_on(breadsliced_3, plate_2)"],
+            "success": {"triples": [["breadsliced_3", "on_top_of", "plate_2"]]}}
+    s = post("/v1/sessions", {"task": task, "observation": obs})
+    pc = s["plan_check"]
+    assert [f["class"] for f in pc["failures"]] == ["DirtyObjFailure"], pc
+    assert pc["adopted"], pc["recovery"]
+    plan = [a["text"] for a in s["plan"]]
+    assert "put_on(breadsliced_4, plate_2)" in plan and not any("breadsliced_3" in a for a in plan), plan
+
+
+def test_a_dirty_mug_is_washed_not_replaced(post) -> None:  # type: ignore[no-untyped-def]
+    # a mug can be washed: a clean mug nearby does not replace the one the task names
+    obs = {"objects": [{"id": "mug_1", "class": "Mug", "states": ["dirty", "empty"]},
+                       {"id": "mug_2", "class": "Mug", "states": ["clean", "empty"]},
+                       {"id": "countertop_1", "class": "CounterTop", "states": []},
+                       {"id": "diningtable_1", "class": "DiningTable", "states": []},
+                       {"id": "sinkbasin_1", "class": "SinkBasin", "states": []},
+                       {"id": "faucet_1", "class": "Faucet", "states": ["toggled_off"]}],
+           "triples": [["mug_1", "on_top_of", "countertop_1"], ["mug_2", "on_top_of", "countertop_1"],
+                       ["faucet_1", "near", "sinkbasin_1"], ["nothing", "inside", "robot_gripper"]]}
+    task = {"name": "Serve a clean mug", "plan": ["navigate_to_obj(mug_1)", "pick_up(mug_1)",
+                                                   "navigate_to_obj(diningtable_1)", "put_on(mug_1, diningtable_1)"],
+            "success": {"states": {"mug_1": ["clean"]}, "triples": [["mug_1", "on_top_of", "diningtable_1"]]}}
+    s = post("/v1/sessions", {"task": task, "observation": obs})
+    plan = [a["text"] for a in s["plan"]]
+    assert not any("mug_2" in a for a in plan), plan
+
+
+def test_a_running_microwave_is_switched_off_before_it_is_opened(post) -> None:  # type: ignore[no-untyped-def]
+    # AI2-THOR keeps a running microwave shut: a plan that opens it while it runs needs toggle_off first
+    obs = {"objects": [{"id": "microwave_1", "class": "Microwave", "states": ["closed", "toggled_on"]},
+                       {"id": "potato_1", "class": "Potato", "states": ["clean"]},
+                       {"id": "countertop_1", "class": "CounterTop", "states": []}],
+           "triples": [["potato_1", "inside", "microwave_1"], ["microwave_1", "on_top_of", "countertop_1"],
+                       ["nothing", "inside", "robot_gripper"]]}
+    task = {"name": "Take the potato out", "plan": ["navigate_to_obj(microwave_1)", "open_obj(microwave_1)",
+                                                     "pick_up(potato_1)", "put_on(potato_1, countertop_1)"],
+            "success": {"triples": [["potato_1", "on_top_of", "countertop_1"]]}}
+    s = post("/v1/sessions", {"task": task, "observation": obs})
+    pc = s["plan_check"]
+    assert pc["failures"] and "switched off" in pc["failures"][0]["explanation"], pc
+    plan = [a["text"] for a in s["plan"]]
+    assert pc["adopted"] and plan.index("toggle_off(microwave_1)") < plan.index("open_obj(microwave_1)"), plan

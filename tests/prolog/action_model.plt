@@ -211,6 +211,12 @@ test(toggle_off_what_is_off, U == already_off(burner)) :-
 test(an_open_microwave_must_be_closed_to_run, U == must_be_closed(micro)) :-
     unmet([micro-[open, toggled_off]], toggle_on(micro), nothing, micro, U).
 
+test(a_running_microwave_stays_shut, U == must_be_off(micro)) :-
+    unmet([micro-[closed, toggled_on]], open_obj(micro), nothing, micro, U).
+
+test(a_microwave_that_is_off_opens) :-
+    \+ unmet([micro-[closed, toggled_off]], open_obj(micro), nothing, micro, _).
+
 test(slice_needs_a_knife_held, U == no_slicing_tool) :-
     unmet(slice_obj(tomato), nothing, counter, U).
 
