@@ -146,9 +146,11 @@ def _derails(task: Mapping[str, Any], oracle: Mapping[str, Any], faults: Sequenc
 def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
     """Why the goal can no longer be reached with what the world holds (None if it can).
 
-    A goal needing n objects of a type needs n usable ones left (not broken); slices can still
-    be cut from a whole (two each) and a cracked egg from an unbroken egg. This is what makes an
-    episode *unrecoverable by construction*: the only egg broke, and there is no spare.
+    A goal needing n objects of a type needs n usable ones left: not broken, and not food that
+    got dirty and cannot be washed (it does not go into a sink basin, as AI2-THOR's slices: a
+    slice that fell off a dropped plate); slices can still be cut from a whole (two each) and a
+    cracked egg from an unbroken egg. This is what makes an episode *unrecoverable by
+    construction*: the only egg broke, and there is no spare.
     """
     w = kitchen.world
     success = task.get("success") or {}
@@ -169,7 +171,8 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
         if t:
             need[t] += 1
     for t, n in need.items():
-        usable = [o for o in w.objects.values() if o.type == t and not o.is_broken]
+        usable = [o for o in w.objects.values() if o.type == t and not o.is_broken
+                  and not (o.is_dirty and o.cls.food and not can_place(o.type, "SinkBasin"))]
         have = len(usable)
         if t.endswith("Sliced"):
             have += 2 * sum(1 for o in w.objects.values() if o.type == t[: -len("Sliced")] and not o.is_sliced
@@ -179,7 +182,10 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
         if have < n:
             sources = (t, t.removesuffix("Sliced"), "Egg" if t == "EggCracked" else t)
             broken = sorted(o.id for o in w.objects.values() if o.type in sources and o.is_broken)
-            why = f" ({', '.join(broken)} broke)" if broken else ""
+            dirty = sorted(o.id for o in w.objects.values() if o.type in sources and not o.is_broken
+                           and o.is_dirty and o.cls.food)
+            why = "".join([f" ({', '.join(broken)} broke)" if broken else "",
+                           f" ({', '.join(dirty)} got dirty and cannot be washed)" if dirty else ""])
             return f"no usable {t} left{why} and no spare"
     return None
 
