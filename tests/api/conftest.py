@@ -19,9 +19,9 @@ try:  # a source checkout that was not `pip install -e`d still runs its tests
 except ImportError:  # pragma: no cover
     sys.path[:0] = [str(_REPO / "service"), str(_REPO / "clients")]
 
-from api_support import make_settings  # noqa: E402
 from fastapi.testclient import TestClient  # noqa: E402
 
+from api_support import make_settings  # noqa: E402
 from recover.api.app import create_app  # noqa: E402
 from recover.settings import Settings  # noqa: E402
 

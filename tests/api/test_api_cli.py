@@ -8,8 +8,8 @@ import subprocess
 import sys
 
 import pytest
-from api_support import child_env
 
+from api_support import child_env
 from recover_client.cli import main
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from api_support import CupWorld, Server, make_settings, task
 
 import recover_client
+from api_support import CupWorld, Server, make_settings, task
 from recover.api.app import create_app
 from recover_client import (
     APIError,

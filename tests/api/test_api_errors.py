@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from api_support import CupWorld, make_settings, scene, task
 from fastapi.testclient import TestClient
 
+from api_support import CupWorld, make_settings, scene, task
 from recover.api.app import create_app
 
 

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 import schemathesis
-from api_support import make_settings
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, Phase, settings
 from schemathesis.checks import not_a_server_error
 
+from api_support import make_settings
 from recover.api.app import create_app
 
 _TMP = Path(tempfile.mkdtemp(prefix="recover-fuzz-"))

@@ -18,8 +18,9 @@ from typing import Any
 
 import httpx
 import pytest
-from api_support import REPO, Server
 from fastapi.testclient import TestClient
+
+from api_support import REPO, Server
 
 DATA = REPO / "ontology_ttl" / "data"
 COLUMNS = {

@@ -6,10 +6,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from api_support import make_settings
 from fastapi.testclient import TestClient
 from test_ui import run_episode
 
+from api_support import make_settings
 from recover.api.app import create_app
 
 

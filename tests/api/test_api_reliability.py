@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from api_support import CupWorld, child_env, make_settings, run_episode, scene, task
 from fastapi.testclient import TestClient
 
+from api_support import CupWorld, child_env, make_settings, run_episode, scene, task
 from recover import bridge as bridge_mod
 from recover.api.app import create_app
 from recover.scene_graph import TooManyTriples, observation_from_thor
@@ -586,6 +586,7 @@ def test_load_four_explosive_senders_do_not_starve_another_session(tmp_path: Pat
     """While 4 clients send expensive sessions, another session's steps answer in < 1 s
     and /healthz in < 100 ms (a real server; timing-sensitive, hence heavy)."""
     import httpx
+
     from api_support import Server
 
     with Server(tmp_path / "load.db", RECOVER_PROLOG_TIME_LIMIT_S="0.5") as srv:

@@ -11,6 +11,7 @@ from typing import Any
 
 import httpx
 import pytest
+
 from api_support import CONTRACT_CHECK, CupWorld, Server, comparable, run_episode, task
 
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from api_support import CupWorld, run_episode, scene, task
 from fastapi.testclient import TestClient
+
+from api_support import CupWorld, run_episode, scene, task
 
 
 def _create(client: TestClient, **body: Any) -> dict[str, Any]:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from api_support import CupWorld, run_episode, scene, task
 from fastapi.testclient import TestClient
+
+from api_support import CupWorld, run_episode, scene, task
 
 
 def test_a_clean_episode_succeeds_step_by_step(post) -> None:  # type: ignore[no-untyped-def]
@@ -88,7 +89,6 @@ def test_llm_mode_without_an_llm_configured_falls_back_to_symbolic(post) -> None
 def test_llm_mode_with_an_unreachable_llm_falls_back_to_symbolic(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """An LLM that does not answer (a dead loopback port) costs the robot nothing but time."""
     from api_support import make_settings
-
     from recover.api.app import create_app
 
     settings = make_settings(tmp_path, llm_api_base="http://127.0.0.1:9", llm_timeout_s=1,
@@ -122,7 +122,6 @@ def test_explanations_can_be_phrased_by_the_llm_and_are_paid_for(tmp_path) -> No
     pays; a success is never delayed by an LLM call (issue 11, item 4): its explanation is
     the instant template."""
     from api_support import make_settings
-
     from recover.api.app import create_app
     from recover.testing import FakeLLMServer
 

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from ux_support import REPO, cli_env, running_server
 
 TASK_FILE = REPO / "examples" / "tasks" / "pot_to_table.json"

@@ -9,6 +9,7 @@ from typing import Any
 
 import httpx
 from fastapi.testclient import TestClient
+
 from ux_support import running_server
 
 REPO = Path(__file__).resolve().parents[2]

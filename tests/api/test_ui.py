@@ -9,9 +9,9 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from api_support import make_settings
 from fastapi.testclient import TestClient
 
+from api_support import make_settings
 from recover.api.app import create_app
 from recover.api.ui import scene_svg
 

@@ -25,6 +25,7 @@ from typing import Any
 import httpx
 import pytest
 from test_ui import STEPS, TASK, _scene
+
 from ux_support import running_server
 
 CHROMIUM = Path("/usr/bin/chromium")

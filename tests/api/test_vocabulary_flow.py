@@ -9,6 +9,7 @@ from typing import Any
 
 import httpx
 import pytest
+
 from ux_support import running_server
 
 LAB_TTL = """@prefix ot: <http://recover.dev/ontothor#> .

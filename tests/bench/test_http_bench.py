@@ -85,8 +85,8 @@ def test_url_cannot_be_combined_with_starting_servers() -> None:
 def test_raw_client_reads_content_length_chunked_and_closed_connections() -> None:
     answers = [
         b"HTTP/1.1 200 OK\r\ncontent-length: 2\r\n\r\nok",
-        b"HTTP/1.1 201 Created\r\ntransfer-encoding: chunked\r\n\r\n"
-        b"3\r\nabc\r\n2;x=y\r\nde\r\n0\r\n\r\n",
+        (b"HTTP/1.1 201 Created\r\ntransfer-encoding: chunked\r\n\r\n"
+         b"3\r\nabc\r\n2;x=y\r\nde\r\n0\r\n\r\n"),
         b"HTTP/1.1 503 Service Unavailable\r\ncontent-length: 4\r\nconnection: close\r\n\r\nbusy",
         b"HTTP/1.1 200 OK\r\ncontent-length: 5\r\n\r\nagain",
     ]

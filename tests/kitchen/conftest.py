@@ -6,8 +6,8 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 import pytest
-from kitchen_helpers import scene_with
 
+from kitchen_helpers import scene_with
 from recover_client.kitchen import EmbeddedKitchen
 
 

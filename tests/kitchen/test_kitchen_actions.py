@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from kitchen_helpers import obj, run
 
+from kitchen_helpers import obj, run
 from recover_client.kitchen import parse_action
 
 X = -2.6  # items on the west counters stand on this line

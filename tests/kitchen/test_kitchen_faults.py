@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from kitchen_helpers import obj, run
 
+from kitchen_helpers import obj, run
 from recover_client.kitchen import EmbeddedKitchen
 
 X = -2.6

@@ -11,8 +11,8 @@ a container is filled around and reported where it is.
 from __future__ import annotations
 
 import pytest
-from kitchen_helpers import obj, run, scene_with
 
+from kitchen_helpers import obj, run, scene_with
 from recover_client.kitchen import EmbeddedKitchen, classes, evaluate_success
 from recover_client.kitchen.world import Hazard
 

@@ -6,8 +6,8 @@ import json
 import time
 
 import pytest
-from kitchen_helpers import obj
 
+from kitchen_helpers import obj
 from recover_client.kitchen import EmbeddedKitchen, class_of, parse_action
 from recover_client.tasks import TASK_IDS, all_tasks, load_task
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import ai2thor.server
 import pytest
-from kitchen_helpers import obj, run, scene_with
 
+from kitchen_helpers import obj, run, scene_with
 from recover_client.kitchen import EmbeddedKitchen, build_world, evaluate_success
 
 X = -2.6

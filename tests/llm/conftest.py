@@ -21,7 +21,6 @@ os.environ["LITELLM_LOCAL_MODEL_COST_MAP"] = "True"
 sys.path.insert(0, str(Path(__file__).parent))
 
 from llm_fakes import FakeKB
-
 from recover.testing import FakeLLMServer
 
 

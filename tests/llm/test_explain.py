@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from llm_fakes import DIRTY_FAILURE, KITCHEN_OBJECTS
 
+from llm_fakes import DIRTY_FAILURE, KITCHEN_OBJECTS
 from recover.llm.client import Budget, LLMClient, LLMConfig
 from recover.llm.explain import explain_failure, explain_step, failure_phrase
 

@@ -6,8 +6,8 @@ import sys
 from typing import Any
 
 import pytest
-from llm_fakes import KITCHEN_OBJECTS, kitchen_pool
 
+from llm_fakes import KITCHEN_OBJECTS, kitchen_pool
 from recover.llm import grounding as grounding_mod
 from recover.llm.client import LLMExtraMissing
 from recover.llm.grounding import (

@@ -16,7 +16,6 @@ import pytest
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
 from llm_fakes import COFFEE_SUCCESS, GOOD_PLAN, kitchen_observation
-
 from recover.actions import parse_action
 from recover.llm.client import LLMConfig
 from recover.recovery import RecoveryContext, recover

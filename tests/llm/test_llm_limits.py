@@ -24,7 +24,6 @@ from llm_fakes import (
     FakeKB,
     kitchen_observation,
 )
-
 from recover.llm.client import LLMConfig
 from recover.recovery import RecoveryContext, recover
 from recover.testing import FakeLLMServer, FakeReply

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
 import litellm
+
 from llm_fakes import (
     COFFEE_SUCCESS,
     DIRTY_FAILURE,
@@ -22,7 +23,6 @@ from llm_fakes import (
     FakeKB,
     kitchen_observation,
 )
-
 from recover.actions import parse_action
 from recover.llm.client import LLMConfig
 from recover.recovery import RecoveryContext, RecoveryResult, recover, verify_step

@@ -12,7 +12,6 @@ from llm_fakes import (
     kitchen_observation,
     kitchen_pool,
 )
-
 from recover.llm.prompts import (
     baseline_replanner_messages,
     describe_observation,

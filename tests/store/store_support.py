@@ -10,7 +10,6 @@ import sqlite3
 from typing import Any
 
 from pg_support import PgServer
-
 from recover.store import Store, open_store
 
 #: The tables of each backend (the PostgreSQL ones are prefixed: a shared database).

@@ -13,11 +13,11 @@ from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
+
 from pg_support import PgServer, free_port
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "api"))
 from api_support import CupWorld, child_env, comparable, run_episode
-
 from recover.api.app import create_app
 from recover.settings import Settings
 from recover.store import DatabaseUnusable, PostgresStore

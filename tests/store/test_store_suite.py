@@ -15,9 +15,8 @@ from collections import Counter
 from typing import Any
 
 import pytest
-from pg_support import PgServer
-from store_support import Backend
 
+from pg_support import PgServer
 from recover.store import (
     DatabaseUnusable,
     EventRecord,
@@ -31,6 +30,7 @@ from recover.store import (
     StoreWriteError,
     open_store,
 )
+from store_support import Backend
 
 #: Strings that must come back byte for byte (and never be read as SQL or Prolog).
 NASTY = "ünï ☃ \ud800 \x00 '); DROP TABLE sessions; -- '),halt,(' \\ \"q\""

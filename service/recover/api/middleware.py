@@ -131,7 +131,7 @@ class BodyTimeout:
                 deadline = loop.time() + self.seconds
             try:
                 message = await _receive_by(receive, deadline)
-            except TimeoutError:
+            except asyncio.TimeoutError:
                 raise _BodyTimedOut() from None
             if message.get("type") != "http.request" or not message.get("more_body", False):
                 finished = True
@@ -174,9 +174,9 @@ def _global_providers() -> tuple[Any, ...]:
         from opentelemetry import metrics, trace
 
         try:
-            from opentelemetry import logs  # type: ignore[attr-defined]
+            from opentelemetry import logs
         except ImportError:  # an opentelemetry-api before the logs API moved
-            from opentelemetry import _logs as logs
+            from opentelemetry import _logs as logs  # type: ignore[no-redef]
         _otel_apis = (trace, metrics, logs)
     trace, metrics, logs = _otel_apis
     return (trace.get_tracer_provider(), metrics.get_meter_provider(),
