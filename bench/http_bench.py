@@ -833,7 +833,7 @@ def store_sync_ab(appends: int, tmp: Path, gap_s: float = 0.003
     try:
         for st in stores.values():
             st.create_session(SessionRecord("s", time.time(), time.time(), 0, session, state))
-        seq = dict.fromkeys(stores, 0)
+        seq = {m: 0 for m in stores}
         for _ in range(max(1, appends // 50)):  # blocks of 50: one file's fsyncs in a row
             for m, st in stores.items():
                 for _ in range(50):
