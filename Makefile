@@ -135,4 +135,4 @@ wheel:
 	@ls -1 dist/recover-*.whl
 
 clean:
-	rm -rf $(VENV) *.egg-info .pytest_cache
+	rm -rf $(VENV) *.egg-info .pytest_cache .mypy_cache .ruff_cache
