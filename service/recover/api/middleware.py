@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import sys
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -84,21 +83,15 @@ class _BodyTimedOut(Exception):
     """The client did not finish sending its body in time."""
 
 
-if sys.version_info >= (3, 11):
-    async def _receive_by(receive: Receive, deadline: float) -> Message:
-        """``await receive()``, or :class:`asyncio.TimeoutError` at loop time ``deadline``.
+async def _receive_by(receive: Receive, deadline: float) -> Message:
+    """``await receive()``, or :class:`TimeoutError` at loop time ``deadline``.
 
-        ``asyncio.timeout_at`` arms one timer on the current task. ``asyncio.wait_for``
-        (Python 3.11) wraps every receive in a new task, scheduled by the event loop: half
-        of this middleware's cost per request (0.02–0.03 ms here, docs/PERFORMANCE.md).
-        """
-        async with asyncio.timeout_at(deadline):
-            return await receive()
-else:  # pragma: no cover - Python 3.10 has no asyncio.timeout_at
-    async def _receive_by(receive: Receive, deadline: float) -> Message:
-        """``await receive()``, or :class:`asyncio.TimeoutError` at loop time ``deadline``."""
-        loop = asyncio.get_running_loop()
-        return await asyncio.wait_for(receive(), max(0.0, deadline - loop.time()))
+    ``asyncio.timeout_at`` arms one timer on the current task. ``asyncio.wait_for``
+    (Python 3.11) wraps every receive in a new task, scheduled by the event loop: half
+    of this middleware's cost per request (0.02–0.03 ms here, docs/PERFORMANCE.md).
+    """
+    async with asyncio.timeout_at(deadline):
+        return await receive()
 
 
 class BodyTimeout:
@@ -131,7 +124,7 @@ class BodyTimeout:
                 deadline = loop.time() + self.seconds
             try:
                 message = await _receive_by(receive, deadline)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 raise _BodyTimedOut() from None
             if message.get("type") != "http.request" or not message.get("more_body", False):
                 finished = True

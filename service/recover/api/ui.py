@@ -36,7 +36,7 @@ import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Annotated, Any
 from urllib.parse import urlencode
 
@@ -103,7 +103,7 @@ def iso(epoch: float | None) -> str:
     """An epoch time as ISO 8601 UTC, to the second."""
     if epoch is None:
         return ""
-    return datetime.fromtimestamp(float(epoch), tz=timezone.utc).isoformat(timespec="seconds")
+    return datetime.fromtimestamp(float(epoch), tz=UTC).isoformat(timespec="seconds")
 
 
 def action_text(action: Mapping[str, Any] | None) -> str:
