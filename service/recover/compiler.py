@@ -71,10 +71,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
-from typing import Union
 
 from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import OWL, RDF, RDFS, XSD
+from rdflib.term import Identifier, Node
 
 from . import resources
 
@@ -169,7 +169,7 @@ _VARIABLE = re.compile(r"\?([a-z_][a-z0-9_]*)")
 _SHA_FACT = re.compile(r"^source_sha256\('([0-9a-f]{64})'\)\.$", re.MULTILINE)
 _FORMAT_LINE = re.compile(r"^% Compiler format: (\d+)$", re.MULTILINE)
 
-PrologValue = Union[str, int, float, bool]
+PrologValue = str | int | float | bool
 
 
 class OntologyError(ValueError):
@@ -188,7 +188,7 @@ class Atom:
     name: str
 
 
-Term = Union[Atom, str, int, float]
+Term = Atom | str | int | float
 Fact = tuple[Term, Term, Term]
 
 
@@ -309,7 +309,7 @@ def extra_source_files(spec: str | Sequence[str | Path] | None) -> list[Path]:
     """
     if spec is None:
         return []
-    items = [p for p in spec.split(os.pathsep)] if isinstance(spec, str) else [str(p) for p in spec]
+    items = spec.split(os.pathsep) if isinstance(spec, str) else [str(p) for p in spec]
     files: list[Path] = []
     problems: list[str] = []
     for item in (i.strip() for i in items):
@@ -337,8 +337,9 @@ def extra_output_path(extra: Sequence[Path], cache_dir: Path | None = None) -> P
     The key hashes the extra files' resolved paths, so each configuration has its own file
     (two labs on one machine do not overwrite each other) while the content digest inside the
     file still decides staleness.  ``cache_dir`` defaults to :func:`recover.resources.cache_dir`
-    (``~/.cache/recover/ontology``, or a temp dir when that cannot be written).  The directory holds only ``ontothor.pl``, because the
-    bridge points Prolog's ``recover_ontology`` search path at it.
+    (``~/.cache/recover/ontology``, or a temp dir when that cannot be written).  The directory
+    holds only ``ontothor.pl``, because the bridge points Prolog's ``recover_ontology`` search
+    path at it.
     """
     if cache_dir is None:
         cache_dir = resources.cache_dir()
@@ -373,7 +374,7 @@ def _load(files: Sequence[Path]) -> tuple[Graph, list[str]]:
         graph = Graph()
         try:
             graph.parse(path, format="turtle", publicID=BASE_IRI)
-        except Exception as exc:  # rdflib raises several unrelated types for syntax errors
+        except Exception as exc:  # noqa: BLE001 - rdflib raises several unrelated types for syntax errors
             problems.append(f"{path.name}: cannot parse Turtle: {exc}")
             continue
         blank = sorted(
@@ -474,6 +475,15 @@ def _facts(graph: Graph) -> tuple[list[Fact], list[str]]:
 # Validation.
 
 
+def _terms(nodes: Iterable[Node]) -> set[Identifier]:
+    """The terms of a graph parsed from Turtle, typed as what they are.
+
+    rdflib types a graph's terms as ``Node``, which has no ordering; every term Turtle can
+    produce is an ``Identifier`` (URIRef, BNode or Literal), ordered the way rdflib orders
+    them, so the checks below can sort them for a stable report."""
+    return {n for n in nodes if isinstance(n, Identifier)}
+
+
 def _ot_name(node: object) -> str | None:
     if isinstance(node, URIRef) and str(node).startswith(OT):
         return str(node)[len(OT):]
@@ -540,17 +550,17 @@ def validate(graph: Graph) -> list[str]:
     problems: list[str] = []
     ot = lambda local: URIRef(OT + local)  # noqa: E731 - a local shorthand
 
-    classes = set(graph.subjects(RDF.type, OWL.Class))
+    classes = _terms(graph.subjects(RDF.type, OWL.Class))
     for cls in sorted(classes):
         if (cls, RDFS.comment, None) not in graph:
             problems.append(f"class {_show(cls)} has no rdfs:comment")
         if (cls, RDFS.subClassOf, None) not in graph:
             problems.append(f"class {_show(cls)} has no rdfs:subClassOf (use owl:Thing for a root)")
-    in_hierarchy = {n for pair in graph.subject_objects(RDFS.subClassOf) for n in pair}
-    for node in sorted(n for n in in_hierarchy if _ot_name(n) is not None and n not in classes):
-        problems.append(f"{_show(node)} appears in rdfs:subClassOf but is not an owl:Class")
+    in_hierarchy = _terms(n for pair in graph.subject_objects(RDFS.subClassOf) for n in pair)
+    for term in sorted(n for n in in_hierarchy if _ot_name(n) is not None and n not in classes):
+        problems.append(f"{_show(term)} appears in rdfs:subClassOf but is not an owl:Class")
     property_types = (OWL.ObjectProperty, OWL.DatatypeProperty, OWL.AnnotationProperty)
-    for prop in sorted({p for t in property_types for p in graph.subjects(RDF.type, t)}):
+    for prop in sorted(_terms(p for t in property_types for p in graph.subjects(RDF.type, t))):
         if (prop, RDFS.comment, None) not in graph:
             problems.append(f"property {_show(prop)} has no rdfs:comment")
 
@@ -566,14 +576,14 @@ def validate(graph: Graph) -> list[str]:
     for local in sorted(used):
         problems.append(f"ot:{local} is used but never declared (e.g. in: {used[local]})")
 
-    parents: dict[URIRef, set[URIRef]] = defaultdict(set)
-    children: dict[URIRef, set[URIRef]] = defaultdict(set)
+    parents: dict[Identifier, set[URIRef]] = defaultdict(set)
+    children: dict[Identifier, set[URIRef]] = defaultdict(set)
     for child, parent in graph.subject_objects(RDFS.subClassOf):
         if isinstance(child, URIRef) and isinstance(parent, URIRef):
             parents[child].add(parent)
             children[parent].add(child)
 
-    def ancestors(cls: URIRef) -> set[URIRef]:
+    def ancestors(cls: Identifier) -> set[URIRef]:
         seen: set[URIRef] = set()
         stack = list(parents[cls])
         while stack:
@@ -587,7 +597,7 @@ def validate(graph: Graph) -> list[str]:
         if cls in ancestors(cls):
             problems.append(f"class {_show(cls)} is its own ancestor (rdfs:subClassOf cycle)")
 
-    strategies = sorted(set(graph.subjects(RDF.type, ot("RecoveryStrategy"))))
+    strategies = sorted(_terms(graph.subjects(RDF.type, ot("RecoveryStrategy"))))
     treated: set[URIRef] = set()
     for strategy in strategies:
         treated.update(o for o in graph.objects(strategy, ot("treats")) if isinstance(o, URIRef))
@@ -618,11 +628,11 @@ def validate(graph: Graph) -> list[str]:
         for target in targets:
             if target not in failure_classes:
                 problems.append(f"strategy {label} treats {_show(target)}, not a Failure subclass")
-        for prop, kind in (("priority", "integer"), ("instruction", "string"),
-                           ("template", "string"), ("edit", "plan edit")):
-            values = list(graph.objects(strategy, ot(prop)))
+        for prop_name, kind in (("priority", "integer"), ("instruction", "string"),
+                                ("template", "string"), ("edit", "plan edit")):
+            values = list(graph.objects(strategy, ot(prop_name)))
             if len(values) != 1:
-                problems.append(f"strategy {label} needs exactly one ot:{prop} ({kind}), "
+                problems.append(f"strategy {label} needs exactly one ot:{prop_name} ({kind}), "
                                 f"has {len(values)}")
         for value in graph.objects(strategy, ot("priority")):
             if not (isinstance(value, Literal) and isinstance(value.toPython(), int)):

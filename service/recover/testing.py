@@ -173,7 +173,7 @@ class FakeLLMServer:
         class Handler(BaseHTTPRequestHandler):
             protocol_version = "HTTP/1.1"
 
-            def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - stdlib name
+            def log_message(self, format: str, *args: Any) -> None:
                 pass  # keep test output clean
 
             def do_GET(self) -> None:
@@ -289,7 +289,7 @@ class FakeLLMServer:
                 return
             try:
                 item = self._next_reply(req)
-            except Exception as exc:  # a responder bug should be visible, not a hang
+            except Exception as exc:  # noqa: BLE001 - a responder bug should be visible, not a hang
                 self._send_error(h, 500, f"responder raised {exc!r}", "server_error")
                 return
             self._reply(h, req, item)

@@ -10,8 +10,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from api_support import CupWorld, scene, task
-from api_support import make_settings
+from api_support import CupWorld, make_settings, scene, task
 from recover.api.app import create_app
 
 

@@ -7,11 +7,10 @@ from pathlib import Path
 from typing import Any
 
 from fastapi.testclient import TestClient
-
-from recover.api.app import create_app
+from test_ui import run_episode
 
 from api_support import make_settings
-from test_ui import run_episode
+from recover.api.app import create_app
 
 
 def test_failure_step_is_the_step_it_happened_at(post: Any) -> None:

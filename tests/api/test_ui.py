@@ -11,10 +11,9 @@ from typing import Any
 
 from fastapi.testclient import TestClient
 
+from api_support import make_settings
 from recover.api.app import create_app
 from recover.api.ui import scene_svg
-
-from api_support import make_settings
 
 
 def _scene(bowl_at: list[str] | None, held: str | None, extra: list[list[str]] = ()) -> dict:

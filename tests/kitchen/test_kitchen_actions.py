@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from kitchen_helpers import obj, run
 from recover_client.kitchen import parse_action
 

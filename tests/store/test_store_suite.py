@@ -15,9 +15,8 @@ from collections import Counter
 from typing import Any
 
 import pytest
-from pg_support import PgServer
-from store_support import Backend
 
+from pg_support import PgServer
 from recover.store import (
     DatabaseUnusable,
     EventRecord,
@@ -31,6 +30,7 @@ from recover.store import (
     StoreWriteError,
     open_store,
 )
+from store_support import Backend
 
 #: Strings that must come back byte for byte (and never be read as SQL or Prolog).
 NASTY = "ünï ☃ \ud800 \x00 '); DROP TABLE sessions; -- '),halt,(' \\ \"q\""
@@ -284,7 +284,8 @@ def test_two_stores_racing_for_one_seq_exactly_one_wins(backend: Backend) -> Non
         barrier = threading.Barrier(2)
         outcome: dict[str, str] = {}
 
-        def race(name: str, store: Store, k: int = k) -> None:
+        def race(name: str, store: Store, k: int = k, barrier: threading.Barrier = barrier,
+                 outcome: dict[str, str] = outcome) -> None:
             barrier.wait()
             try:
                 store.append_event(_ev("s1", k + 1, by=name), state={"by": name},

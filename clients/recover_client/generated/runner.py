@@ -110,7 +110,7 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
     occurred = occurred_step is not None
     wanted = FAMILY_CLASSES.get(ep.family, (ep.record.get("failure") or "",))
     det = None
-    if occurred:
+    if occurred_step is not None:
         det = next(((s, v, r, c) for s, v, r, c in reports if occurred_step <= s <= occurred_step + 1), None)
     row.update(occurred=occurred, occurred_step=occurred_step, detected=det is not None,
                detected_step=det[0] if det else None, detected_classes=det[3] if det else [],
@@ -118,15 +118,15 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
                recovery_strategy=((det[2] or {}).get("strategy") if det and isinstance(det[2], Mapping) else None),
                recovered=bool(occurred and done), false_positive=False,
                early_reports=sum(1 for s, *_ in reports if occurred and s < (occurred_step or 0)))
-    if not occurred:
+    if occurred_step is None:
         row["reason"] = "the injected fault never fired in the kitchen (the plan changed before its step)"
         return row
     if det is None:
         late = next(((s, v, c) for s, v, _, c in reports if s > occurred_step + 1), None)
         early = next(((s, v, c) for s, v, _, c in reports if s < occurred_step), None)
         if late:
-            row["reason"] = f"not detected in time: {', '.join(late[2])} at step {late[0]} " \
-                            f"(failure at step {occurred_step}): {_first_expl(late[1])}"
+            row["reason"] = (f"not detected in time: {', '.join(late[2])} at step {late[0]} "
+                             f"(failure at step {occurred_step}): {_first_expl(late[1])}")
         elif early:
             row["reason"] = f"not detected: only an earlier report, {', '.join(early[2])} at step {early[0]}"
         else:
@@ -147,11 +147,13 @@ def judge_episode(ep: GenEpisode, result: Any, kitchen: Any, trace: Sequence[Map
                        and not _recovery_ok(r2, require_validated=True)), None)
         if nested:
             why = (nested[2] or {}).get("reason") if isinstance(nested[2], Mapping) else None
-            row["reason"] = f"no recovery: {why or _first_expl(nested[1])} (nested {', '.join(nested[3])} at step {nested[0]})"
+            row["reason"] = (f"no recovery: {why or _first_expl(nested[1])} "
+                             f"(nested {', '.join(nested[3])} at step {nested[0]})")
         elif result.stopped == "step_bound":
             row["reason"] = "step budget exhausted (3 x plan + 20) before the goal"
         else:
-            row["reason"] = f"recovery did not reach the goal: {'; '.join(unmet[:2])}" + (f" ({refused})" if refused else "")
+            row["reason"] = (f"recovery did not reach the goal: {'; '.join(unmet[:2])}"
+                             + (f" ({refused})" if refused else ""))
     return row
 
 
@@ -235,15 +237,16 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
     s = doc["summary"]
     e = doc["extra"]
     lines = [f"recover bench --generated {s['episodes']} --seed {doc['seed']} ({doc['mode']}, {e['seconds']} s)",
-             f"  failing {s['failing']} (+{e['not_occurred']} whose fault never fired), clean {s['clean']}, "
-             f"AI2-THOR ids in {e['ai2thor_ids']}, errors {e['errors']}",
-             f"  detected   {s['detected']:4d}/{s['failing']:<4d} {_pct(s['detected'], s['failing'])}"
-             f"   (right family {e['class_match']}, {_pct(e['class_match'], s['failing'])})",
-             f"  recovered  {s['recovered']:4d}/{s['failing']:<4d} {_pct(s['recovered'], s['failing'])}"
-             f"   (of {s['recoverable']} recoverable: {_pct(s['recovered'], s['recoverable'])})",
+             (f"  failing {s['failing']} (+{e['not_occurred']} whose fault never fired), clean {s['clean']}, "
+              f"AI2-THOR ids in {e['ai2thor_ids']}, errors {e['errors']}"),
+             (f"  detected   {s['detected']:4d}/{s['failing']:<4d} {_pct(s['detected'], s['failing'])}"
+              f"   (right family {e['class_match']}, {_pct(e['class_match'], s['failing'])})"),
+             (f"  recovered  {s['recovered']:4d}/{s['failing']:<4d} {_pct(s['recovered'], s['failing'])}"
+              f"   (of {s['recoverable']} recoverable: {_pct(s['recovered'], s['recoverable'])})"),
              f"  completed  {s['completed']:4d}/{s['episodes']:<4d} {_pct(s['completed'], s['episodes'])}",
              f"  false positives {s['false_positives']} in {s['clean']} clean episodes", "",
-             f"  {'family':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'cls':>4s} {'rcv?':>4s} {'rec':>4s} {'done':>4s}  det%   rec%"]
+             (f"  {'family':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'cls':>4s} {'rcv?':>4s} {'rec':>4s} "
+              f"{'done':>4s}  det%   rec%")]
     for f, c in doc["by_family"].items():
         lines.append(f"  {f:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['class_match']:4d} "
                      f"{c['recoverable']:4d} {c['recovered']:4d} {c['completed']:4d} "
@@ -251,7 +254,8 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
                      + (f"  FP {c['false_positives']}/{c['clean']}" if f == CLEAN else ""))
     lines += ["", f"  {'template':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'rec':>4s} {'done':>4s}"]
     for t, c in doc["by_template"].items():
-        lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} {c['completed']:4d}")
+        lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} "
+                     f"{c['completed']:4d}")
     lines += ["", f"  {'ids':34s} {'n':>4s} {'fail':>4s} {'det':>4s} {'rec':>4s} {'done':>4s}  det%   rec%  FP"]
     for t, c in doc["by_id_style"].items():
         lines.append(f"  {t:34s} {c['episodes']:4d} {c['failing']:4d} {c['detected']:4d} {c['recovered']:4d} "
@@ -261,7 +265,8 @@ def render_summary(doc: Mapping[str, Any], *, misses: int = 25) -> str:
     for reason, ids in list(doc["misses"].items())[:misses]:
         lines.append(f"  {len(ids):4d}  {reason}  [{', '.join(ids[:3])}{', …' if len(ids) > 3 else ''}]")
     if e["skipped_variants"]:
-        lines += ["", "  skipped template variants (kitchen types missing):"] + [f"    {x}" for x in e["skipped_variants"]]
+        lines += ["", "  skipped template variants (kitchen types missing):"]
+        lines += [f"    {x}" for x in e["skipped_variants"]]
     return "\n".join(lines)
 
 

@@ -23,10 +23,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from recover_client.generated.scene import KitchenBuilder, known
 from recover_client.kitchen import EmbeddedKitchen
 from recover_client.kitchen.classes import class_of
-
-from recover_client.generated.scene import KitchenBuilder, known
 
 __all__ = ["DIETS", "PlanBuilder", "Spec", "TEMPLATES", "TemplateError", "Unsupported"]
 
@@ -84,7 +83,7 @@ class PlanBuilder:
 
     def goto(self, oid: str, *, force: bool = False) -> None:
         """Navigate to ``oid`` unless it is already within reach (``force``: always)."""
-        if force or self.w.at != oid and not self.w.reachable(oid):
+        if force or (self.w.at != oid and not self.w.reachable(oid)):
             self.do("navigate_to_obj", oid)
 
     def fetch(self, oid: str) -> None:
@@ -252,7 +251,8 @@ def food_in_appliance(rng: random.Random) -> Spec:
     return _with(kb, Spec("food_in_appliance", f"{ftype}/{dtype}/{appliance}",
                 f"Put the {ftype.lower()} in a {dtype.lower()} into the {appliance.lower()}.", kb.scene, pb.plan,
                 {"states": states, "triples": [[food, _rel(dish, kb), dish], [dish, "inside", app]]},
-                [food, dish, app], roles={"food": food, "dish": dish, "heater" if appliance == "Microwave" else "box": app},
+                [food, dish, app],
+                roles={"food": food, "dish": dish, "heater" if appliance == "Microwave" else "box": app},
                 oracle={"exclusive": {dish: [food]}}, spares=spares))
 
 
@@ -431,7 +431,8 @@ def serve_diet(rng: random.Random, *, violate: bool = False, failure: str | None
     oracle: dict[str, Any] = {"exclusive": {plate: list(foods)}}
     if bad:
         oracle = {"forbidden": [bad]}
-    return _with(kb, Spec("serve_diet", f"{hclass}/{'+'.join(ftypes)}", f"Serve {', '.join(ftypes)} on a plate to a {hclass} guest.",
+    return _with(kb, Spec("serve_diet", f"{hclass}/{'+'.join(ftypes)}",
+                f"Serve {', '.join(ftypes)} on a plate to a {hclass} guest.",
                 kb.scene, pb.plan, succ, [plate, *foods], humans=[human],
                 roles={"dish": plate, "food": foods[0], **({"forbidden": bad} if bad else {})},
                 oracle=oracle, spares=spares))
@@ -462,15 +463,15 @@ def store_closed(rng: random.Random, *, swappable: bool = False) -> Spec:
         items.append((kb.add(t, "open", states=states), kb.one(rng.choice(_STORE_IN[kind])), t))
     distractors(kb, {t for _, _, t in items})
     pb = PlanBuilder(kb)
-    states: dict[str, list[str]] = {}
+    goal_states: dict[str, list[str]] = {}
     triples = []
     for oid, box, _ in items:
         pb.fetch(oid)
         pb.put(oid, box)
-        states[box] = ["closed"]
+        goal_states[box] = ["closed"]
         triples.append([oid, "inside", box])
     return _with(kb, Spec("store_closed", "+".join(t for _, _, t in items), "Put things away.", kb.scene, pb.plan,
-                {"states": states, "triples": triples}, [o for o, _, _ in items],
+                {"states": goal_states, "triples": triples}, [o for o, _, _ in items],
                 roles={"item": items[0][0], "box": items[0][1]}))
 
 
@@ -508,7 +509,8 @@ def switch_device(rng: random.Random, *, device: str | None = None) -> Spec:
         dev = kb.add(dtype, kb.names["sidetable"][0]) if "sidetable" in kb.names else kb.add(dtype, "open")
     on_at_start = dtype in ("Faucet",) or (dtype != "Faucet" and rng.random() < 0.3)
     e = kb.entry(dev)
-    e["states"] = [s for s in e["states"] if not s.startswith("toggled")] + (["toggled_on"] if on_at_start else ["toggled_off"])
+    e["states"] = ([s for s in e["states"] if not s.startswith("toggled")]
+                   + (["toggled_on"] if on_at_start else ["toggled_off"]))
     if dtype == "Television":
         remote = kb.add("RemoteControl", kb.names["sofa"][0], states=[])
     distractors(kb, {dtype})
@@ -521,7 +523,8 @@ def switch_device(rng: random.Random, *, device: str | None = None) -> Spec:
     if remote:
         pb.put(remote, kb.names["sofa"][0])
         triples.append([remote, "on_top_of", kb.names["sofa"][0]])
-    return _with(kb, Spec("switch_device", f"{dtype}/{'off' if on_at_start else 'on'}", f"Switch the {dtype} {'off' if on_at_start else 'on'}.",
+    return _with(kb, Spec("switch_device", f"{dtype}/{'off' if on_at_start else 'on'}",
+                f"Switch the {dtype} {'off' if on_at_start else 'on'}.",
                 kb.scene, pb.plan, {"states": states, "triples": triples}, [dev], roles={"device": dev}))
 
 
