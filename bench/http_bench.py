@@ -167,7 +167,7 @@ class RawHTTP:
                 if attempt == 0 and reused and not getattr(exc, "partial", b""):
                     continue
                 raise HTTPError(f"{type(exc).__name__}: {exc}") from exc
-            except asyncio.TimeoutError as exc:
+            except TimeoutError as exc:
                 await self.aclose()
                 raise HTTPError(f"no answer within {self.timeout:g} s") from exc
         raise AssertionError("unreachable")
@@ -291,7 +291,9 @@ async def _healthz_round(pool: Pool, concurrency: int, per_worker: int,
 
 
 async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
-                    client: str = "raw", timeout: float = 120.0) -> dict[str, Any]:
+                    client: str = "raw",
+                    timeout: float = 120.0,  # noqa: ASYNC109 - per request, for the client
+                    ) -> dict[str, Any]:
     """One concurrency level: /healthz (warm-up, then measured), then the episodes.
 
     Every worker makes at most ``per_worker`` step attempts (bounded loop). A step that
@@ -377,7 +379,9 @@ async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
     }
 
 
-async def warm_up(urls: Sequence[str], timeout: float = 120.0) -> None:
+async def warm_up(urls: Sequence[str],
+                  timeout: float = 120.0,  # noqa: ASYNC109 - per request, for the client
+                  ) -> None:
     """One untimed episode per server: the first step pays for lazy imports and cold caches
     (tens of ms), which would otherwise be the p99 of a short level."""
     for i, url in enumerate(urls):
@@ -749,7 +753,7 @@ def profile_report(rows: list[dict[str, float]], client_ms: Sequence[float]
         ms = per_request(plus, minus)
         items.append({"what": label, "ms": round(statistics.fmean(ms), 3),
                       "p50_ms": round(pct(ms, 50), 3), "where": where})
-    outside = [c - s for c, s in zip(client_ms, server)] if len(client_ms) == len(server) \
+    outside = [c - s for c, s in zip(client_ms, server, strict=True)] if len(client_ms) == len(server) \
         else [client_mean - statistics.fmean(server)]
     items.append({"what": "outside the server: client, loopback, uvicorn's socket write",
                   "ms": round(statistics.fmean(outside), 3), "p50_ms": round(pct(outside, 50), 3),
@@ -758,19 +762,19 @@ def profile_report(rows: list[dict[str, float]], client_ms: Sequence[float]
     calls = {k: statistics.fmean(r.get("#" + k, 0.0) for r in rows)
              for k in ("json_dumps", "json_loads", "logging")}
     spent = {k: statistics.fmean(r.get(k, 0.0) for r in rows) * 1000 for k in calls}
-    lines = [f"{len(rows)} steps; client p50 {pct(client_ms, 50):.2f} ms, mean "
-             f"{client_mean:.2f} ms; server (uvicorn parse + ASGI) p50 {pct(server, 50):.2f} "
-             f"ms, mean {statistics.fmean(server):.2f} ms",
+    lines = [(f"{len(rows)} steps; client p50 {pct(client_ms, 50):.2f} ms, mean "
+              f"{client_mean:.2f} ms; server (uvicorn parse + ASGI) p50 {pct(server, 50):.2f} "
+              f"ms, mean {statistics.fmean(server):.2f} ms"),
              "", "| rank | mean ms | p50 ms | share | what | where |",
              "|---:|---:|---:|---:|---|---|"]
     for i, it in enumerate(items, 1):
         share = 100 * it["ms"] / client_mean if client_mean else 0.0
         lines.append(f"| {i} | {it['ms']:.3f} | {it['p50_ms']:.3f} | {share:.1f}% | "
                      f"{it['what']} | {it['where']} |")
-    lines += ["", f"Per step: json.dumps ×{calls['json_dumps']:.1f} ({spent['json_dumps']:.3f} "
-              f"ms), json.loads ×{calls['json_loads']:.1f} ({spent['json_loads']:.3f} ms), both "
-              f"inside the rows above; log records ×{calls['logging']:.1f} "
-              f"({spent['logging']:.3f} ms)."]
+    lines += ["", (f"Per step: json.dumps ×{calls['json_dumps']:.1f} "
+                   f"({spent['json_dumps']:.3f} ms), json.loads ×{calls['json_loads']:.1f} "
+                   f"({spent['json_loads']:.3f} ms), both inside the rows above; log records "
+                   f"×{calls['logging']:.1f} ({spent['logging']:.3f} ms).")]
     return "\n".join(lines), items
 
 
@@ -833,7 +837,7 @@ def store_sync_ab(appends: int, tmp: Path, gap_s: float = 0.003
     try:
         for st in stores.values():
             st.create_session(SessionRecord("s", time.time(), time.time(), 0, session, state))
-        seq = {m: 0 for m in stores}
+        seq = dict.fromkeys(stores, 0)
         for _ in range(max(1, appends // 50)):  # blocks of 50: one file's fsyncs in a row
             for m, st in stores.items():
                 for _ in range(50):
@@ -879,10 +883,10 @@ def micro_report(tmp: Path) -> str:
     f, n = sync["FULL"], sync["NORMAL"]
     return "\n".join([
         "| micro-benchmark (same run) | p50 ms | p99 ms | mean ms |", "|---|---:|---:|---:|",
-        f"| SQLite append_event, synchronous=FULL (default), 3 ms apart | {f['p50']:.3f} | {f['p99']:.3f} "
-        f"| {f['mean']:.3f} |",
-        f"| SQLite append_event, synchronous=NORMAL, 3 ms apart | {n['p50']:.3f} | {n['p99']:.3f} "
-        f"| {n['mean']:.3f} |",
+        (f"| SQLite append_event, synchronous=FULL (default), 3 ms apart | {f['p50']:.3f} | "
+         f"{f['p99']:.3f} | {f['mean']:.3f} |"),
+        (f"| SQLite append_event, synchronous=NORMAL, 3 ms apart | {n['p50']:.3f} | "
+         f"{n['p99']:.3f} | {n['mean']:.3f} |"),
         f"| empty thread-pool round trip (run_in_threadpool) | {one:.3f} | | |",
         f"| two in a row (sync route + response validation) | {two:.3f} | | |",
     ])

@@ -39,12 +39,19 @@ __all__ = ["Controller", "Environment", "EpisodeResult", "EpisodeStep", "StepRes
 
 @runtime_checkable
 class StepResultLike(Protocol):
-    """What ``Environment.step`` returns (the kitchen's ``StepResult``)."""
+    """What ``Environment.step`` returns (the kitchen's ``StepResult``).
 
-    metadata: Mapping[str, Any]
-    success: bool
-    error_message: str | None
-    sound: str | None
+    Read-only properties: the controller only reads them, and a Protocol's plain attributes
+    would match invariantly (the kitchen's ``metadata: dict`` would not fit ``Mapping``)."""
+
+    @property
+    def metadata(self) -> Mapping[str, Any]: ...
+    @property
+    def success(self) -> bool: ...
+    @property
+    def error_message(self) -> str | None: ...
+    @property
+    def sound(self) -> str | None: ...
 
 
 @runtime_checkable

@@ -18,7 +18,7 @@ Decisions the contract leaves open, written down here:
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -66,7 +66,7 @@ class _Out(BaseModel):
 
 def _iso(epoch: float) -> str:
     """An epoch time (seconds) as ISO 8601 UTC with milliseconds, e.g. 2026-12-16T15:52:01.123Z."""
-    return (datetime.fromtimestamp(float(epoch), tz=timezone.utc)
+    return (datetime.fromtimestamp(float(epoch), tz=UTC)
             .isoformat(timespec="milliseconds").replace("+00:00", "Z"))
 
 

@@ -15,7 +15,8 @@ Either one down gives 503 with ``status: degraded``.
 A probe that has not answered within ``FAST_ANSWER_S`` (a store write being fsynced, a
 loaded machine) is not waited for when its previous result was a success younger than
 ``FRESH_FOR_S``: that success is reported and the probe finishes in the background,
-updating it (a part that was down is always probed to the end). Only one probe of each kind runs at a time, however many probes arrive.
+updating it (a part that was down is always probed to the end). Only one probe of each kind
+runs at a time, however many probes arrive.
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ async def _bounded(state: Any, name: str, start: Any) -> bool:
         return True  # only a fresh *success* stands in: a part that was down is re-probed
     try:
         return bool(await asyncio.shield(task))
-    except Exception:
+    except Exception:  # noqa: BLE001 - a probe that raised is a part that is down
         return False
 
 
@@ -80,7 +81,7 @@ async def probe_kb(kb: KnowledgeBase, timeout_s: float) -> bool:
             return True
         text = await asyncio.wait_for(asyncio.wrap_future(fut), timeout_s)
         return bool(bridge.decode(text).get("pong"))
-    except Exception as exc:  # a timeout, a stopped worker, an error answer
+    except Exception as exc:  # noqa: BLE001 - a timeout, a stopped worker, an error answer
         log.warning("knowledge base probe failed: %s", exc or type(exc).__name__)
         return False
 
@@ -90,7 +91,7 @@ async def probe_store(store: Any) -> bool:
     try:
         return bool(await asyncio.wait_for(asyncio.to_thread(store.ping),
                                            STORE_PROBE_TIMEOUT_S))
-    except Exception:
+    except Exception:  # noqa: BLE001 - a timeout or any store error: the store is down
         return False
 
 

@@ -42,7 +42,7 @@ def _with_suggestions(exc: ClassNotFound, name: str, service: Any) -> ClassNotFo
     """The same 404 with the closest class names of the ontology, when there are any."""
     try:
         vocab = service.kb.vocabulary()
-    except Exception:  # the suggestion is a nicety: the 404 stands without it
+    except Exception:  # noqa: BLE001 - the suggestion is a nicety: the 404 stands without it
         return exc
     names = sorted({str(n) for key in ("object_classes", "failure_classes", "human_classes",
                                        "sounds") for n in vocab.get(key) or []})
