@@ -3,7 +3,7 @@
 # The replicated topology: PostgreSQL holds the event log of every session; two RECOVER replicas
 # (each with its own Prolog workers) serve any session and catch up from the log; nginx on port
 # ${RECOVER_PORT:-8000} hashes on the session id so a session stays on one replica while it lives
-# and moves when that replica dies (docker/nginx.conf). tests/test_replicas.py runs the same
+# and moves when that replica dies (docker/nginx.conf). tests/scale/test_replicas.py runs the same
 # topology without Docker (PostgreSQL + two `recover serve` + this nginx.conf on loopback ports).
 #
 # Settings are RECOVER_* variables (README.md, "Settings"); the ones below may be set in the shell
