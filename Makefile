@@ -4,6 +4,8 @@
 #   make run / demo / serve / compile   the core only: SWI-Prolog + fastapi, uvicorn, pydantic,
 #                                       rdflib, pyswip (no torch, no sentence-transformers, no
 #                                       ai2thor): a venv of ~60 MB, under a minute
+#   make lint                           ruff + mypy (configured in pyproject.toml), on the
+#                                       full setup; `make test` runs it first
 #   make test                           the core + every test dependency (all extras: the LLM
 #                                       grounding with torch, AI2-THOR, bench, pytest,
 #                                       schemathesis, selenium) + Chromium for the browser test
@@ -21,17 +23,20 @@ CORE  := $(VENV)/.recover-core
 FULL  := $(VENV)/.recover-full
 BROWSER := $(VENV)/.recover-browser
 POSTGRES := $(VENV)/.recover-postgres
+NGINX := $(VENV)/.recover-nginx
 export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export LITELLM_LOCAL_MODEL_COST_MAP := True
 
 .PHONY: setup setup-core setup-browser run demo serve test test-heavy test-prolog bench compile contract clean wheel
-.PHONY: setup-postgres
+.PHONY: setup-postgres lint
+.PHONY: setup-nginx
 
 setup: $(FULL)
 setup-core: $(CORE)
 setup-browser: $(BROWSER)
 setup-postgres: $(POSTGRES)
+setup-nginx: $(NGINX)
 
 # SWI-Prolog from the OS packages (Debian 12: 9.0.4 -> pyswip; Debian 13: 9.2.9 -> janus-swi),
 # then a venv with the package and its core dependencies only.
@@ -84,6 +89,18 @@ $(POSTGRES): $(CORE)
 	else echo ">> no apt-get: install PostgreSQL yourself, or the PostgreSQL store tests are skipped"; fi
 	@touch $(POSTGRES)
 
+# nginx for the replicated topology's test (tests/scale/test_replicas.py runs docker/nginx.conf
+# in front of two `recover serve` on loopback ports); no service is configured.
+$(NGINX): $(CORE)
+	@if command -v nginx >/dev/null 2>&1 || [ -x /usr/sbin/nginx ]; then :; \
+	elif command -v apt-get >/dev/null 2>&1; then \
+	  echo ">> installing nginx from the OS packages for the replicas test (about a minute)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] && echo "" || echo sudo ); \
+	  { $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq nginx; } \
+	    || echo ">> could not install nginx: the nginx replicas test will be skipped"; \
+	else echo ">> no apt-get: install nginx yourself, or the nginx replicas test is skipped"; fi
+	@touch $(NGINX)
+
 compile: setup-core
 	$(VENV)/bin/recover compile
 
@@ -101,7 +118,14 @@ serve: setup-core
 test-prolog: setup-core compile
 	swipl -g run_all -t halt tests/prolog/run_all.pl
 
-test: setup setup-browser compile
+# ruff (rules in pyproject.toml's [tool.ruff]) on every Python tree; mypy on the two shipped
+# packages (files and strictness in [tool.mypy]). Both come with the test extra.
+lint: setup
+	$(VENV)/bin/ruff check service clients tests bench
+	$(VENV)/bin/mypy
+
+# lint first: a finding stops the run before the (minutes long) suite starts.
+test: setup setup-browser compile lint
 	$(PY) -m pytest -q -m 'not heavy'
 
 test-heavy: setup setup-browser compile
@@ -109,6 +133,8 @@ test-heavy: setup setup-browser compile
 
 # The store suite runs on PostgreSQL too: its server binaries come with the test setup.
 test test-heavy: setup-postgres
+# The replicated topology's test runs the real nginx.
+test test-heavy: setup-nginx
 
 bench: setup
 	$(VENV)/bin/recover bench --json bench/results/symbolic.json --plot bench/results/symbolic.png
@@ -126,4 +152,4 @@ wheel:
 	@ls -1 dist/recover-*.whl
 
 clean:
-	rm -rf $(VENV) *.egg-info .pytest_cache
+	rm -rf $(VENV) *.egg-info .pytest_cache .mypy_cache .ruff_cache

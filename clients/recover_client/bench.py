@@ -58,11 +58,11 @@ __all__ = [
 
 #: The recovery modes, and those whose recoveries are by definition never validated
 #: symbolically (INTERNALS §7): the one list, ``recover.sessions.modes``.
-from recover.sessions.modes import MODES, UNVALIDATED_MODES, Mode  # noqa: E402
+from recover.sessions.modes import MODES, UNVALIDATED_MODES, Mode
+from recover_client.client import RecoverError
 
 #: The paper's failure numbering (DESIGN.md §7), from the injection module (one definition).
-from recover_client.injection import FAILURE_ORDER as DEFAULT_FAILURE_ORDER  # noqa: E402
-from recover_client.client import RecoverError  # noqa: E402
+from recover_client.injection import FAILURE_ORDER as DEFAULT_FAILURE_ORDER
 
 TASK_IDS: tuple[str, ...] = tuple(f"T{i}" for i in range(1, 13))
 EASY_TASKS: frozenset[str] = frozenset(f"T{i}" for i in range(1, 8))
@@ -484,12 +484,12 @@ def render_table(
     for t in tasks:
         ours = "".join(f"{cell_symbol(rows.get((t, f))):>{width}}" for f in failure_order)
         paper = PAPER_TABLE4.get(t, "")
-        theirs = "".join(f"{_PAPER_SYMBOL.get(c, '?'):>{width}}" for c in paper)
-        lines.append(f"{t:5}{ours}   {theirs}")
+        paper_row = "".join(f"{_PAPER_SYMBOL.get(c, '?'):>{width}}" for c in paper)
+        lines.append(f"{t:5}{ours}   {paper_row}")
     lines += [
         "",
-        "  ✓ recovered + completed   ◐ recovered, not completed   ✗ not recovered"
-        "   ! not detected   · impossible",
+        ("  ✓ recovered + completed   ◐ recovered, not completed   ✗ not recovered"
+         "   ! not detected   · impossible"),
         "  columns: " + ", ".join(f"{i} {f}" for i, f in enumerate(failure_order, 1)),
         "",
     ]
@@ -582,6 +582,7 @@ def write_plot(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Rectangle
 
     rows = {(r["task"], r["failure"]): r for r in report["pairs"]}
@@ -637,7 +638,9 @@ def write_plot(
 
     ax = fig.add_subplot(gs[2])
     costs = [float(r["cost_usd"]) for r in report["pairs"]]
-    labels = [f"{r['task']}.{failure_order.index(r['failure']) + 1 if r['failure'] in failure_order else '?'}" for r in report["pairs"]]
+    labels = [f"{r['task']}."
+              f"{failure_order.index(r['failure']) + 1 if r['failure'] in failure_order else '?'}"
+              for r in report["pairs"]]
     colours = [TEAL if r["task"] in EASY_TASKS else (0.35, 0.55, 0.75) for r in report["pairs"]]
     xs = list(range(len(costs)))
     ax.bar(xs, costs, color=colours, width=0.8)
@@ -645,7 +648,7 @@ def write_plot(
     ax.axhspan(lo, hi, color=RED, alpha=0.2)
     paper_pts = [
         (x, PAPER_COST_USD[(r["task"], failure_order.index(r["failure"]) + 1)])
-        for x, r in zip(xs, report["pairs"])
+        for x, r in zip(xs, report["pairs"], strict=True)
         if r["failure"] in failure_order and (r["task"], failure_order.index(r["failure"]) + 1) in PAPER_COST_USD
     ]
     if paper_pts:
@@ -668,7 +671,7 @@ def write_plot(
             *([Patch(color=TEAL, label="easy task")] if "easy" in ran else []),
             *([Patch(color=(0.35, 0.55, 0.75), label="complex task")] if "complex" in ran else []),
             Patch(color=RED, alpha=0.2, label=f"paper's range US$ {lo:.2f}–{hi:.2f}"),
-            plt.Line2D([], [], color="black", marker="o", ls="", markersize=4, label="paper, same pair (Table 5)"),
+            Line2D([], [], color="black", marker="o", ls="", markersize=4, label="paper, same pair (Table 5)"),
         ],
         loc="upper right",
         fontsize=8,

@@ -16,7 +16,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import httpx
 
@@ -198,7 +198,11 @@ class Server:
         self.stop()
 
 
-def make_settings(tmp: "Path", **overrides: "Any") -> "Settings":
+if TYPE_CHECKING:  # imported at call time: recover may not be importable yet
+    from recover.settings import Settings
+
+
+def make_settings(tmp: Path, **overrides: Any) -> Settings:
     """Settings on a temporary database (shared by conftest and the test modules)."""
     from recover.settings import Settings
 

@@ -21,11 +21,9 @@ except ImportError:  # pragma: no cover
 
 from fastapi.testclient import TestClient  # noqa: E402
 
+from api_support import make_settings  # noqa: E402
 from recover.api.app import create_app  # noqa: E402
 from recover.settings import Settings  # noqa: E402
-
-
-from api_support import make_settings  # noqa: E402
 
 
 @pytest.fixture(scope="module")

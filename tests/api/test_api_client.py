@@ -10,8 +10,7 @@ from typing import Any
 import pytest
 
 import recover_client
-from api_support import CupWorld, Server, task
-from api_support import make_settings
+from api_support import CupWorld, Server, make_settings, task
 from recover.api.app import create_app
 from recover_client import (
     APIError,

@@ -6,6 +6,7 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 import pytest
+
 from kitchen_helpers import scene_with
 from recover_client.kitchen import EmbeddedKitchen
 

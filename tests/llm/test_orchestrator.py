@@ -13,8 +13,9 @@ import pytest
 
 pytest.importorskip("litellm", reason="the llm extra is not installed")
 
-import litellm  # noqa: E402
-from llm_fakes import (  # noqa: E402
+import litellm
+
+from llm_fakes import (
     COFFEE_SUCCESS,
     DIRTY_FAILURE,
     GOOD_PLAN,
@@ -22,11 +23,10 @@ from llm_fakes import (  # noqa: E402
     FakeKB,
     kitchen_observation,
 )
-
-from recover.actions import parse_action  # noqa: E402
-from recover.llm.client import LLMConfig  # noqa: E402
-from recover.recovery import RecoveryContext, RecoveryResult, recover, verify_step  # noqa: E402
-from recover.testing import FakeLLMServer, FakeReply  # noqa: E402
+from recover.actions import parse_action
+from recover.llm.client import LLMConfig
+from recover.recovery import RecoveryContext, RecoveryResult, recover, verify_step
+from recover.testing import FakeLLMServer, FakeReply
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -313,8 +313,8 @@ def test_verify_step_unanswerable_counts_as_success_and_says_why(kb: FakeKB,
                                                                 fake_llm: FakeLLMServer) -> None:
     fake_llm.push("Hmm, hard to tell.", FakeReply.error(500))
     ctx = _ctx(kb, mode="llm_baseline", llm=_server_cfg(fake_llm), action="pick_up(mug_1)")
-    assert verify_step(ctx)[:2] == (True, "not verified: the verifier answered neither Yes nor No "
-                                          "('Hmm, hard to tell.')")
+    assert verify_step(ctx)[:2] == (True, ("not verified: the verifier answered neither Yes nor No "
+                                           "('Hmm, hard to tell.')"))
     ok, why, usage = verify_step(ctx)
     assert ok and "not verified" in why and usage["calls"] == 0
     broke = _ctx(kb, mode="llm_baseline", llm=_server_cfg(fake_llm), spent_usd=9, budget_usd=5)

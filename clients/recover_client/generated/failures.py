@@ -44,11 +44,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from recover_client import injection
-from recover_client.kitchen import EmbeddedKitchen, class_of, format_action, parse_action
-from recover_client.kitchen.classes import can_place
-
 from recover_client.generated.products import Binder, bind, resolve_in_world, source_of
 from recover_client.generated.templates import DIETS, Spec
+from recover_client.kitchen import EmbeddedKitchen, class_of, format_action, parse_action
+from recover_client.kitchen.classes import can_place
 
 __all__ = ["EXTRA_FAMILIES", "FAMILY_CLASSES", "Made", "judge_world", "make", "shortage", "simulate"]
 
@@ -146,9 +145,11 @@ def _derails(task: Mapping[str, Any], oracle: Mapping[str, Any], faults: Sequenc
 def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
     """Why the goal can no longer be reached with what the world holds (None if it can).
 
-    A goal needing n objects of a type needs n usable ones left (not broken); slices can still
-    be cut from a whole (two each) and a cracked egg from an unbroken egg. This is what makes an
-    episode *unrecoverable by construction*: the only egg broke, and there is no spare.
+    A goal needing n objects of a type needs n usable ones left: not broken, and not food that
+    got dirty and cannot be washed (it does not go into a sink basin, as AI2-THOR's slices: a
+    slice that fell off a dropped plate); slices can still be cut from a whole (two each) and a
+    cracked egg from an unbroken egg. This is what makes an episode *unrecoverable by
+    construction*: the only egg broke, and there is no spare.
     """
     w = kitchen.world
     success = task.get("success") or {}
@@ -169,7 +170,8 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
         if t:
             need[t] += 1
     for t, n in need.items():
-        usable = [o for o in w.objects.values() if o.type == t and not o.is_broken]
+        usable = [o for o in w.objects.values() if o.type == t and not o.is_broken
+                  and not (o.is_dirty and o.cls.food and not can_place(o.type, "SinkBasin"))]
         have = len(usable)
         if t.endswith("Sliced"):
             have += 2 * sum(1 for o in w.objects.values() if o.type == t[: -len("Sliced")] and not o.is_sliced
@@ -179,7 +181,10 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
         if have < n:
             sources = (t, t.removesuffix("Sliced"), "Egg" if t == "EggCracked" else t)
             broken = sorted(o.id for o in w.objects.values() if o.type in sources and o.is_broken)
-            why = f" ({', '.join(broken)} broke)" if broken else ""
+            dirty = sorted(o.id for o in w.objects.values() if o.type in sources and not o.is_broken
+                           and o.is_dirty and o.cls.food)
+            why = "".join([f" ({', '.join(broken)} broke)" if broken else "",
+                           f" ({', '.join(dirty)} got dirty and cannot be washed)" if dirty else ""])
             return f"no usable {t} left{why} and no spare"
     return None
 
@@ -269,7 +274,8 @@ def _wrong_liquid(spec: Spec, task: dict[str, Any], oracle: dict[str, Any], rng:
         t = copy.deepcopy(task)
         te = _entry(t, oid)
         assert te is not None
-        te["states"] = [s for s in te["states"] if s != "empty" and not s.startswith("filled_with_")] + [f"filled_with_{liquid}"]
+        te["states"] = ([s for s in te["states"] if s != "empty" and not s.startswith("filled_with_")]
+                        + [f"filled_with_{liquid}"])
         made = _plan_made("WrongLiquid", t, oracle, f"{oid} starts filled with {liquid}; the goal needs "
                           + ("water" if "filled_with_water" in states else "it empty"), object=oid, liquid=liquid)
         if made:
@@ -281,7 +287,8 @@ _FOREIGN = ("Apple", "Tomato", "SaltShaker", "Spoon", "Potato", "DishSponge")
 
 
 def _foreign_object(spec: Spec, task: dict[str, Any], oracle: dict[str, Any], rng: random.Random) -> Made | None:
-    used = {str(e["type"]) for e in task["scene"]["objects"] if e["id"] in spec.objects or e["id"] in spec.roles.values()}
+    used = {str(e["type"]) for e in task["scene"]["objects"]
+            if e["id"] in spec.objects or e["id"] in spec.roles.values()}
     for box in (oracle.get("exclusive") or {}):
         e = _entry(task, box)
         if e is None:
@@ -460,7 +467,8 @@ def make(family: str | None, spec: Spec, eid: str, rng: random.Random) -> Made |
     # and a start AI2-THOR could not produce is no test (injection.py may shut a knife or an
     # egg into a cabinet, which its placement restrictions forbid)
     if family == "OccupiedByLiquidFailure":  # only what can be emptied (not a house plant)
-        found = [c for c in found if class_of(str((_entry(c.task, str(c.details.get("object"))) or {}).get("type"))).pickupable]
+        found = [c for c in found
+                 if class_of(str((_entry(c.task, str(c.details.get("object"))) or {}).get("type"))).pickupable]
     found = [c for c in found if _placeable_start(c.task)
              and (family == "DietaryConstraintsViolationFailure" or _derails(c.task, oracle, c.faults))]
     if not found:

@@ -18,10 +18,19 @@ Decisions the contract leaves open, written down here:
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictStr, computed_field, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictInt,
+    StrictStr,
+    computed_field,
+    model_validator,
+)
 
 from recover.sessions.modes import ModeName as Mode  # the one list of modes
 
@@ -34,6 +43,19 @@ Triple = Annotated[
 ]
 
 
+#: ``seq`` of a step or an observation (DESIGN §5, README "Idempotent retries").
+SEQ_DESCRIPTION = (
+    "Optional: the sequence number this request expects to get in the session's event log "
+    "(1 for the first step or observation after POST /v1/sessions, then 2, 3, …; steps and "
+    "observations share one count, the `seq` of the session's timeline and of GET …/events). "
+    "Sending it makes a retry safe: the same `seq` with the same body again returns the "
+    "stored answer (nothing is judged or logged twice); the same `seq` with another body, or "
+    "a `seq` beyond the next one, is 409 `seq_mismatch` with the session's current `seq` and "
+    "`step` in `details`. Without it the request is judged as the next event.")
+Seq = Annotated[StrictInt | None, Field(ge=1, le=2**62,
+                                         description=SEQ_DESCRIPTION, examples=[1])]
+
+
 class _In(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
@@ -44,7 +66,7 @@ class _Out(BaseModel):
 
 def _iso(epoch: float) -> str:
     """An epoch time (seconds) as ISO 8601 UTC with milliseconds, e.g. 2026-12-16T15:52:01.123Z."""
-    return (datetime.fromtimestamp(float(epoch), tz=timezone.utc)
+    return (datetime.fromtimestamp(float(epoch), tz=UTC)
             .isoformat(timespec="milliseconds").replace("+00:00", "Z"))
 
 
@@ -242,6 +264,7 @@ class StepIn(_In):
         default=None, description="Sound label heard (GET /v1/ontology/sounds), or null."
     )
     observation: ObservationIn
+    seq: Seq = None
 
     model_config = ConfigDict(
         extra="forbid", json_schema_extra={"examples": [e["value"] for e in EXAMPLE_STEPS.values()]}
@@ -253,6 +276,7 @@ class ObservationStepIn(_In):
 
     observation: ObservationIn
     sound: StrictStr | None = None
+    seq: Seq = None
 
     model_config = ConfigDict(
         extra="forbid",
