@@ -27,7 +27,7 @@ def main(argv: list[str]) -> int:
     from recover import bridge
 
     original = bridge._Engine.call
-    fh = open(out_path, "w", encoding="utf-8")  # noqa: SIM115 - closed below
+    fh = open(out_path, "w", encoding="utf-8")
 
     def call(self: Any, request_text: str, seconds: float) -> str:
         answer = original(self, request_text, seconds)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+
 from recover.settings import Settings
 from recover.store import (
     EventRecord,
@@ -88,7 +89,7 @@ def test_queued_appends_to_many_sessions_commit_once_and_all_are_durable(
         store.create_session(_rec(sid))
     commits = store.commits
     outcome = _queued_behind_the_lock(store, {sid: (_ev(sid, 1, who=sid), 0) for sid in sids})
-    assert outcome == {sid: None for sid in sids}
+    assert outcome == dict.fromkeys(sids)
     assert store.commits == commits + 1 and store.appends == len(sids)  # one batch, one commit
     store.close()
     again = SQLiteStore(tmp_path / "g.db")
@@ -223,6 +224,7 @@ def test_the_setting_reads_the_environment_and_refuses_other_values(
 
 def test_the_app_opens_its_store_with_the_setting(tmp_path: Path) -> None:
     from fastapi.testclient import TestClient
+
     from recover.api.app import create_app
 
     settings = Settings(db=str(tmp_path / "app.db"), db_synchronous="NORMAL")
