@@ -418,7 +418,7 @@ class _Worker:
     def _run(self) -> None:
         try:
             engine = _Engine(self.backend, self._load_file, self._ontology_dir)
-        except BaseException as exc:  # report start-up failure to the constructor
+        except BaseException as exc:  # noqa: BLE001 - any start-up failure goes to the constructor, which re-raises it
             self._ready.set_exception(exc)
             return
         self._ready.set_result(None)
@@ -440,7 +440,7 @@ class _Worker:
             self.running = (started, started + job.limit, job.op)
             try:
                 job.future.set_result(job.fn(engine, job.limit))
-            except BaseException as exc:
+            except BaseException as exc:  # noqa: BLE001 - the caller waiting on the future re-raises it
                 job.future.set_exception(exc)
             finally:
                 took = time.monotonic() - started
@@ -599,7 +599,7 @@ class PrologBridge:
             if fut is None:
                 return True
             return bool(self.decode(fut.result(timeout=timeout_s)).get("pong"))
-        except Exception:
+        except Exception:  # noqa: BLE001 - a health probe answers "not healthy", never raises
             return False
 
     def close(self) -> None:

@@ -408,8 +408,8 @@ class StepPipeline:
             return found, f"LLM verifier unavailable ({exc}): Prolog detection used", None
         except Exception as exc:
             log.warning("LLM verifier failed: %s", exc, exc_info=True)
-            return (found, f"LLM verifier failed ({type(exc).__name__}): Prolog detection "
-                    "used", None)
+            return (found, f"LLM verifier failed ({type(exc).__name__}): Prolog detection used",
+                    None)
         used = Usage.of(usage) if usage else None
         if ok:
             return [], None, used
