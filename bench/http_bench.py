@@ -568,16 +568,16 @@ PROBES: tuple[tuple[str, str, str], ...] = (
     ("fastapi._compat.v2", "ModelField.validate", "model_validate"),
     ("fastapi._compat.v2", "ModelField.serialize_json", "model_dump_json"),
     ("starlette.responses", "Response.__call__", "response_send"),
-    ("recover.api.service", "SessionService.step", "service_step"),
-    ("recover.api.service", "SessionService._judge", "service_judge"),
-    ("recover.api.service", "SessionService._ensure_live", "ensure_live"),
-    ("recover.api.service", "SessionService._explanation", "explanation"),
+    ("recover.sessions.service", "SessionService.step", "service_step"),
+    ("recover.sessions.service", "SessionService._judge", "service_judge"),
+    ("recover.sessions.service", "SessionService._ensure_live", "ensure_live"),
+    ("recover.sessions.pipeline", "StepPipeline._explanation", "explanation"),
     ("recover.api.validation", "Checker.action", "check_action"),
     ("recover.api.validation", "Checker.sound", "check_sound"),
     ("recover.api.validation", "Checker.observation", "check_observation"),
-    ("recover.store", "SQLiteStore.get_session", "store_get"),
-    ("recover.store", "SQLiteStore.append_event", "store_append"),
-    ("recover.store", "_dumps", "store_dumps"),
+    ("recover.store.sqlite", "SQLiteStore.get_session", "store_get"),
+    ("recover.store.sqlite", "SQLiteStore.append_event", "store_append"),
+    ("recover.store.sqlite", "dumps", "store_dumps"),
     ("recover.kb", "KnowledgeBase.step", "kb_step"),
     ("recover.bridge", "PrologBridge.call", "bridge_call"),
     ("recover.bridge", "_Engine.call", "prolog"),
@@ -615,7 +615,7 @@ PROFILE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...], str], ...] = (
     ("service logic (plan pop, views, state, event record)", ("service_step",),
      ("check_action", "check_sound", "check_observation", "kb_step", "store_append",
       "store_get", "explanation", "metrics"),
-     "recover.api.service.SessionService._judge"),
+     "recover.sessions.service.SessionService._judge"),
     ("service validation, 2nd pass (Checker action/sound/observation)",
      ("check_action", "check_sound", "check_observation"), (),
      "recover.api.validation.Checker"),
@@ -623,7 +623,7 @@ PROFILE_ROWS: tuple[tuple[str, tuple[str, ...], tuple[str, ...], str], ...] = (
      "store.SQLiteStore.get_session"),
     ("JSON encode for the log (event + state)", ("store_dumps",), (), "store._dumps"),
     ("explanation (template sentence)", ("explanation",), (),
-     "recover.api.service.SessionService._explanation"),
+     "recover.sessions.pipeline.StepPipeline._explanation"),
     ("kb.step wrapper (argument copies)", ("kb_step",), ("bridge_call",), "recover.kb"),
     ("metrics (prometheus counters, histogram)", ("metrics",), (),
      "recover.api.metrics.Metrics.verdict"),
@@ -681,8 +681,11 @@ def install_probes(out_file: str) -> _Probes:
     for module, path, name in PROBES:
         try:
             owner, attr = _resolve(module, path)
+            inspect.getattr_static(owner, attr)
         except (ImportError, AttributeError):
-            continue  # another FastAPI/uvicorn version: that layer is reported as 0
+            print(f"http_bench: no {module}.{path} to time (another version): reported as 0",
+                  file=sys.stderr)
+            continue
         _wrap(probes, owner, attr, name)
 
     app_call = fastapi.applications.FastAPI.__call__
@@ -696,7 +699,9 @@ def install_probes(out_file: str) -> _Probes:
         if probes.cur is not None:
             t_parse, dt_parse = probes.parsed
             probes.cur["h11_parse"] = dt_parse
-            probes.cur["loop_to_app"] = max(0.0, t - (t_parse + dt_parse))
+            # httptools (uvicorn[standard]) parses outside h11: no parse time is seen, and the
+            # parse and the loop's scheduling stay in the "outside the server" row
+            probes.cur["loop_to_app"] = max(0.0, t - (t_parse + dt_parse)) if t_parse else 0.0
         try:
             await app_call(self, scope, receive, send)
         finally:
