@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Body, Depends, status
+from starlette.concurrency import run_in_threadpool
 
 from recover.api import schemas
 from recover.api.deps import Limit, Offset, ServiceDep, SessionId, require_api_key
@@ -26,7 +27,7 @@ router = APIRouter(
     summary="Start an episode (the plan is checked when an observation is given)",
     responses=errors(413, 503),
 )
-def create_session(
+async def create_session(
     body: Annotated[schemas.SessionIn, Body(openapi_examples={
         "cup to the sink": {"summary": "Carry a cup to the sink (then post the step examples)",
                             "value": schemas.EXAMPLE_SESSION},
@@ -36,7 +37,7 @@ def create_session(
     """Store the task and, with an initial `observation`, project the plan: `plan_check`
     lists the failures predicted before execution and the repaired plan the session
     adopts. Take `id` and `next_action`, execute it, then post a step."""
-    return service.create(body)
+    return await run_in_threadpool(service.create, body)
 
 
 @router.get("", response_model=schemas.SessionListOut, operation_id="list_sessions",
