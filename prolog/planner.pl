@@ -264,6 +264,12 @@ tool(S, Goals, T) :-
     ->  once(( member(G, Goals), G = st(_, filled_with_coffee), \+ goal_true_some(G, S) ))
     ;   class_property_of(S, T, 'HeatSource')
     ->  once(( member(G, Goals), G = st(_, St), memberchk(St, [hot, cooked]), \+ goal_true_some(G, S) ))
+    ;   class_property_of(S, T, 'Fillable'), class_property_of(S, T, 'Pickupable')
+    ->  % a vessel to carry a liquid to what cannot be carried to the tap (a house
+        % plant): any empty, unbroken one, not only the one the plan named
+        \+ has_state(S, T, broken), \+ is_filled(S, T),
+        once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, _, St),
+               obj_class(S, O, _), \+ obj_prop(S, O, 'Pickupable'), \+ goal_true_some(G, S) ))
     ).
 class_property_of(S, T, P) :- obj_prop(S, T, P), !.
 

@@ -158,7 +158,7 @@ planner_fallback(S, Plan0, Ctx, Extra, Bind, Plan) :-
     statistics(cputime, Now),
     ( nb_current(recovery_planner_deadline, PD) -> true ; PD is Now + 0.2 ),
     Rem is PD - Now, Rem > 0.005, TL is min(0.1, Rem),
-    Opts = [hints(Hints), extra_goals(Extra), max_nodes(400), time_limit(TL)],
+    Opts = [hints(Hints), extra_goals(Extra), max_nodes(1500), time_limit(TL)],
     add_navigation(S, Plan0, Ctx, Plan0N),
     prefix_scenes(Plan0N, S, Ctx, Scenes),
     length(Scenes, NS), K is NS - 1, length(Pre, K), append(Pre, _, Plan0N),

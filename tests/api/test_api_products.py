@@ -200,3 +200,28 @@ def test_a_running_microwave_is_switched_off_before_it_is_opened(post) -> None: 
     assert pc["failures"] and "switched off" in pc["failures"][0]["explanation"], pc
     plan = [a["text"] for a in s["plan"]]
     assert pc["adopted"] and plan.index("toggle_off(microwave_1)") < plan.index("open_obj(microwave_1)"), plan
+
+
+def test_another_vessel_carries_the_water_when_the_mug_broke(post) -> None:  # type: ignore[no-untyped-def]
+    # the plan's mug lies broken; no other mug, but a cup in a closed cabinet can carry the water
+    obs = {"objects": [{"id": "mug_1", "class": "Mug", "states": ["broken", "empty"]},
+                       {"id": "cup_1", "class": "Cup", "states": ["clean", "empty"]},
+                       {"id": "cabinet_1", "class": "Cabinet", "states": ["closed"]},
+                       {"id": "houseplant_1", "class": "HousePlant", "states": ["empty"]},
+                       {"id": "floor_1", "class": "Floor", "states": []},
+                       {"id": "countertop_1", "class": "CounterTop", "states": []},
+                       {"id": "sinkbasin_1", "class": "SinkBasin", "states": []},
+                       {"id": "faucet_1", "class": "Faucet", "states": ["toggled_off"]}],
+           "triples": [["mug_1", "on_top_of", "floor_1"], ["cup_1", "inside", "cabinet_1"],
+                       ["houseplant_1", "on_top_of", "countertop_1"], ["faucet_1", "near", "sinkbasin_1"],
+                       ["nothing", "inside", "robot_gripper"]]}
+    task = {"name": "Water the plant", "plan": [
+        "navigate_to_obj(mug_1)", "pick_up(mug_1)", "navigate_to_obj(sinkbasin_1)", "put_in(mug_1, sinkbasin_1)",
+        "toggle_on(faucet_1)", "toggle_off(faucet_1)", "pick_up(mug_1)", "navigate_to_obj(houseplant_1)",
+        "pour(mug_1, houseplant_1)"],
+        "success": {"states": {"houseplant_1": ["filled_with_water"], "faucet_1": ["toggled_off"]}}}
+    s = post("/v1/sessions", {"task": task, "observation": obs})
+    pc = s["plan_check"]
+    assert pc["failures"] and pc["adopted"], pc
+    plan = [a["text"] for a in s["plan"]]
+    assert "pour(cup_1, houseplant_1)" in plan and "open_obj(cabinet_1)" in plan, plan

@@ -186,6 +186,16 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
             why = "".join([f" ({', '.join(broken)} broke)" if broken else "",
                            f" ({', '.join(dirty)} got dirty and cannot be washed)" if dirty else ""])
             return f"no usable {t} left{why} and no spare"
+    # A liquid goal on something that cannot be carried to a source (a house plant to water)
+    # needs a vessel to carry the liquid: a fillable object the robot can pick up, not broken.
+    for v, states in (success.get("states") or {}).items():
+        o = w.objects.get(v)
+        if o is None or o.cls.pickupable or not any(str(x).startswith("filled_with_") for x in states):
+            continue
+        if not any(c.cls.fillable and c.cls.pickupable and not c.is_broken for c in w.objects.values()):
+            broken = sorted(c.id for c in w.objects.values() if c.cls.fillable and c.is_broken)
+            why = f" ({', '.join(broken)} broke)" if broken else ""
+            return f"no vessel left to carry the liquid to {v}{why}"
     return None
 
 
