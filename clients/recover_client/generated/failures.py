@@ -195,7 +195,7 @@ def shortage(kitchen: EmbeddedKitchen, task: Mapping[str, Any]) -> str | None:
         if not any(c.cls.fillable and c.cls.pickupable and not c.is_broken for c in w.objects.values()):
             broken = sorted(c.id for c in w.objects.values() if c.cls.fillable and c.is_broken)
             why = f" ({', '.join(broken)} broke)" if broken else ""
-            return f"no vessel left to carry the liquid to {v}{why}"
+            return f"no usable vessel left to carry the liquid to {v}{why}"
     return None
 
 
