@@ -239,7 +239,9 @@ relevant_objects(S, Goals, Hints, Ids) :-
     ( counter(S, Xs0, Ct) -> Tools = [Ct|Tools0] ; Tools = Tools0 ),
     ( held(S, H), H \== nothing -> Hd = [H] ; Hd = [] ),
     ( robot_at(S, At), At \== none, obj_class(S, At, _) -> Ats = [At] ; Ats = [] ),
-    append([Xs0, Xs1, Subs, Tools, Hd, Ats], Core0), sort(Core0, Core),
+    append([Xs0, Xs1, Subs, Tools, Hd, Ats], Core1),
+    ( spare_vessel(S, Goals, Core1, V) -> Core0 = [V|Core1] ; Core0 = Core1 ),
+    sort(Core0, Core),
     findall(Y, ( member(X, Core), around(S, X, Y) ), Around),
     append(Core, Around, All0), sort(All0, Ids).
 
@@ -264,14 +266,23 @@ tool(S, Goals, T) :-
     ->  once(( member(G, Goals), G = st(_, filled_with_coffee), \+ goal_true_some(G, S) ))
     ;   class_property_of(S, T, 'HeatSource')
     ->  once(( member(G, Goals), G = st(_, St), memberchk(St, [hot, cooked]), \+ goal_true_some(G, S) ))
-    ;   class_property_of(S, T, 'Fillable'), class_property_of(S, T, 'Pickupable')
-    ->  % a vessel to carry a liquid to what cannot be carried to the tap (a house
-        % plant): any empty, unbroken one, not only the one the plan named
-        \+ has_state(S, T, broken), \+ is_filled(S, T),
-        once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, _, St),
-               obj_class(S, O, _), \+ obj_prop(S, O, 'Pickupable'), \+ goal_true_some(G, S) ))
     ).
 class_property_of(S, T, P) :- obj_prop(S, T, P), !.
+
+% A liquid goal on what cannot be carried to the tap (a house plant) needs a
+% vessel; when none of the objects already relevant is one that can carry it
+% (the plan's mug broke), one more: the first fit vessel, one in the open
+% before one in a closed receptacle.  Only then, so that the search does not
+% branch over every cup of the kitchen.
+spare_vessel(S, Goals, Objs, V) :-
+    once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, _, St),
+           obj_class(S, O, _), \+ obj_prop(S, O, 'Pickupable'), \+ goal_true_some(G, S) )),
+    \+ ( member(X, Objs), vessel(S, X) ),
+    findall(Rank-X, ( vessel(S, X), ( enclosing_closed(S, X, _) -> Rank = 1 ; Rank = 0 ) ), Vs),
+    msort(Vs, [_-V|_]).
+vessel(S, X) :-
+    obj_prop(S, X, 'Fillable'), obj_prop(S, X, 'Pickupable'),
+    \+ has_state(S, X, broken), \+ is_filled(S, X).
 
 % One counter to put things down on: the first one something relevant stands
 % on, else the first one.
