@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 _HERE = Path(__file__).resolve().parent
-for _p in (_HERE, _HERE.parent, _HERE.parents[1] / "bench"):
+for _p in (_HERE, _HERE.parent, _HERE.parent / "api", _HERE.parents[1] / "bench"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 try:  # a source checkout that was not `pip install -e`d still runs its tests
@@ -21,7 +21,7 @@ try:  # a source checkout that was not `pip install -e`d still runs its tests
 except ImportError:  # pragma: no cover
     sys.path[:0] = [str(_HERE.parents[1] / "service"), str(_HERE.parents[1] / "clients")]
 
-from scale_support import Serve  # noqa: E402
+from scale_support import Serve, serving  # noqa: E402
 
 from pg_support import pg_server, pg_url  # noqa: E402,F401  (fixtures)
 
@@ -42,12 +42,5 @@ def backend_db(request: pytest.FixtureRequest,
 @pytest.fixture(scope="module")
 def pair(backend_db: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[Serve]]:
     """Two `recover serve` processes (one worker each) on one database."""
-    logs = tmp_path_factory.mktemp("logs")
-    servers = [Serve(backend_db, logs, name=f"worker{i}") for i in (1, 2)]
-    try:
-        for s in servers:
-            s.start()
+    with serving(backend_db, tmp_path_factory.mktemp("logs"), ["worker1", "worker2"]) as servers:
         yield servers
-    finally:
-        for s in servers:
-            s.stop()

@@ -12,15 +12,17 @@ import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
+
+from api_support import child_env, free_port  # one copy: tests/api/api_support.py
 
 REPO = Path(__file__).resolve().parents[2]
 NGINX_CONF = REPO / "docker" / "nginx.conf"
@@ -29,21 +31,6 @@ NGINX_CONF = REPO / "docker" / "nginx.conf"
 TASK, FAILURE, SEED = "T2", "DroppingAndBreakingObjFailure", 0
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def child_env(**extra: str) -> dict[str, str]:
-    """This checkout first on the path of a child process (the worktree's code wins)."""
-    env = dict(os.environ)
-    paths = [str(REPO / "service"), str(REPO / "clients")]
-    if env.get("PYTHONPATH"):
-        paths.append(env["PYTHONPATH"])
-    env["PYTHONPATH"] = os.pathsep.join(paths)
-    env.update(extra)
-    return env
 
 
 def wait_healthy(url: str, proc: subprocess.Popen[bytes] | None, log: Path,
@@ -210,3 +197,16 @@ def logged(url: str, session_id: str) -> list[dict[str, Any]]:
     r.raise_for_status()
     events: list[dict[str, Any]] = r.json()["events"]
     return events
+
+
+@contextmanager
+def serving(db: str, logs: Path, names: Sequence[str]) -> Iterator[list[Serve]]:
+    """`recover serve` processes (one worker each) on one database, stopped however the block ends."""
+    servers = [Serve(db, logs, name=n) for n in names]
+    try:
+        for s in servers:
+            s.start()
+        yield servers
+    finally:
+        for s in servers:
+            s.stop()

@@ -25,6 +25,7 @@ from scale_support import (
     logged,
     reference_verdicts,
     run_episode,
+    serving,
 )
 
 from recover_client.client import RecoverClient
@@ -51,15 +52,8 @@ def pg_db(pg_server: Any) -> Iterator[str]:
 def replicas(pg_db: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[list[Serve]]:
     """Two replicas on one PostgreSQL database; a test that kills one gets it restarted
     (on its port) by :func:`alive`."""
-    logs = tmp_path_factory.mktemp("replicas")
-    servers = [Serve(pg_db, logs, name=f"recover-{i}") for i in (1, 2)]
-    try:
-        for s in servers:
-            s.start()
+    with serving(pg_db, tmp_path_factory.mktemp("replicas"), ["recover-1", "recover-2"]) as servers:
         yield servers
-    finally:
-        for s in servers:
-            s.stop()
 
 
 @pytest.fixture
