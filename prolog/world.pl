@@ -47,6 +47,10 @@ a transaction so a failed or interrupted update leaves nothing behind.
 :- use_module(library(apply), [maplist/3]).
 :- use_module(library(pairs), [pairs_values/2]).
 :- use_module(scene_state, [scene_from_observation/3]).
+:- use_module(ontology, [cracks_into/2, slices_into/2]).
+:- use_module(scene_state, [scene_objects/2, has_state/3, rel/4, held/2]).
+:- use_module(action_model, [apply_action/3, unmet_precondition/3, primary_effect_missing/4]).
+:- use_module(library(lists), [append/2, memberchk/2]).
 
 %  session(SessionId)
 :- dynamic session/1.
@@ -103,7 +107,8 @@ forget_session_(S) :-
     retractall(has_postconditions(S, _, _)), retractall(has_triple(S, _, _, _, _)),
     retractall(has_object(S, _, _, _)), retractall(has_obj_state(S, _, _, _)),
     retractall(event_at(S, _, _)), retractall(obs_prev(S, _, _)), retractall(event_seq(S, _)),
-    retractall(latest(S, _, _, _)), retractall(session_binding(S, _, _)).
+    retractall(latest(S, _, _, _)), retractall(session_binding(S, _, _)),
+    retractall(carried(S, _, _)).
 
 session_exists(S) :- session(S), !.
 session_humans(S, Hs) :- findall(h(H, C), session_human(S, H, C), Hs).
@@ -144,11 +149,13 @@ next_event(S, Kind, E, Seq) :-
 %! record_observation(+S, +Obs, -E) is det.
 %  Store an observation event (a scene graph) and make it the newest.
 record_observation(S, Obs, E) :-
-    transaction(( record_observation_(S, Obs, E, Seq),
+    transaction(( record_observation_(S, Obs, none, E, Seq),
                   retract(latest(S, _, _, At)),
                   assertz(latest(S, E, Seq, At)) )).
 
-record_observation_(S, Obs, E, Seq) :-
+%  Expect is none, or exp(Action, PreScene, Expected): the scene the action
+%  model expects after the action that led to this observation.
+record_observation_(S, Obs, Expect, E, Seq) :-
     latest(S, Prev, _, _),
     next_event(S, observation, E, Seq),
     ( Prev == none -> true ; assertz(obs_prev(S, E, Prev)) ),
@@ -161,7 +168,142 @@ record_observation_(S, Obs, E, Seq) :-
     (   member([H, inside, robot_gripper], Ts), H \== nothing -> true
     ;   member([nothing, inside, robot_gripper], Ts) -> true
     ;   assertz(has_triple(S, E, nothing, inside, robot_gripper))   % inferred empty gripper
+    ),
+    ( Prev == none -> true ; carry_forward(S, Prev, E, Expect) ).
+
+		 /*******************************
+		 *       OBJECT PERMANENCE      *
+		 *******************************/
+
+%  A robot observes only what it sees: what is out of view, behind a closed
+%  fridge door or just put away is not in the next observation, and a
+%  perception stack may leave out a state it was not asked about (a mug seen
+%  without `clean`).  Absence is not evidence: an observation event stores
+%  what was seen, plus what the session believed before and nothing
+%  contradicts (carry_forward/3), so the scene of an event is the robot's
+%  belief, as a scene graph built over several frames is.
+%
+%    - an object of the previous event that this observation does not list
+%      keeps its class and states, as the action model expects them after
+%      the action (the potato in the closed microwave that was switched on is
+%      hot; the apple put into the fridge is in it), or as they were when the
+%      observation contradicts that expectation (the action did not happen)
+%      or there was no action; it keeps its place (inside/on_top_of)
+%      unless the observation places it or it was in the gripper (a held
+%      object that is no longer seen is somewhere unknown), and its `near`
+%      edges to objects that did not move;
+%    - an object that turned into its products is not kept: it is unseen and
+%      a new object of its sliced or cracked class appeared (named after it,
+%      or it was held, or it was the only one of its class): the egg that
+%      became EggCracked, an apple AI2-THOR replaced by its slices;
+%    - an object that is listed keeps every state of a group the observation
+%      says nothing about: open/closed, toggled_on/toggled_off, dirty/clean,
+%      empty/filled_with_*, and the states that never revert (sliced,
+%      cooked, broken).  Temperature is not kept (it fades).
+%
+%  What the observation does say always wins.  Kept facts are marked
+%  carried(S, E, Id) (an object) so evidence can tell seen from believed.
+
+%  carried(SessionId, ObservationEvent, Id): Id was not seen in the event,
+%  its facts there are the session's belief.
+:- dynamic carried/3.
+
+carry_forward(S, Prev, E, Expect) :-
+    event_scene(S, Prev, none, PrevScene),
+    (   Expect = exp(A, PreScene, Exp),
+        belief_facts(S, Prev, E, Exp, Facts),
+        \+ effect_contradicted(S, E, A, PreScene, Facts)
+    ->  Src = Exp
+    ;   belief_facts(S, Prev, E, PrevScene, Facts),
+        Src = PrevScene
+    ),
+    forall(member(F, Facts), assert_belief(S, E, F)),
+    forall(( has_object(S, E, Id, _), \+ carried(S, E, Id),
+             has_state(Src, Id, St), kept_state(St, Group),
+             \+ ( member(G, Group), has_obj_state(S, E, Id, G) ) ),
+           assertz(has_obj_state(S, E, Id, St))).
+
+assert_belief(S, E, obj(Id, C)) :- assertz(has_object(S, E, Id, C)), assertz(carried(S, E, Id)).
+assert_belief(S, E, st(Id, St)) :- assertz(has_obj_state(S, E, Id, St)).
+assert_belief(S, E, tr(A, P, B)) :- assertz(has_triple(S, E, A, P, B)).
+
+%  belief_facts(+S, +Prev, +E, +Src, -Facts): what the scene Src (the
+%  expected scene after the action, or the previous one) says about the
+%  objects observation E does not list.
+belief_facts(S, Prev, E, Src, Facts) :-
+    scene_objects(Src, Objs),
+    findall(Id-C, ( member(Id-C, Objs), \+ has_object(S, E, Id, _),
+                    \+ has_state(Src, Id, unmade),
+                    \+ transformed(S, Prev, E, Id, C) ), Unseen),
+    findall(obj(Id, C), member(Id-C, Unseen), Os),
+    findall(st(Id, St), ( member(Id-_, Unseen), has_state(Src, Id, St) ), Ss),
+    findall(tr(Id, P, R),
+            ( member(Id-_, Unseen), \+ placed(S, E, Id), \+ held(Src, Id),
+              once(( rel(Src, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper )),
+              ( has_object(S, E, R, _) ; memberchk(R-_, Unseen) ) ), Ps),
+    findall(tr(A, near, B),
+            ( member(Id-_, Unseen),
+              ( rel(Src, Id, near, X), A = Id, B = X ; rel(Src, X, near, Id), A = X, B = Id ),
+              ( memberchk(X-_, Unseen) -> true ; unmoved(S, Prev, E, X) ),
+              \+ has_triple(S, E, A, near, B) ), Ns0),
+    sort(Ns0, Ns),
+    append([Os, Ss, Ps, Ns], Facts).
+
+%  The observation contradicts the expected effect of the action (the
+%  microwave is seen off after toggle_on): what is unseen did not change
+%  either, so the belief falls back on the previous scene.
+effect_contradicted(S, E, A, PreScene, Facts) :-
+    findall(_{id:Id, class:C, states:Sts},
+            ( has_object(S, E, Id, C), findall(St, has_obj_state(S, E, Id, St), Sts) ), Os0),
+    findall(_{id:Id, class:C, states:Sts},
+            ( member(obj(Id, C), Facts), findall(St, member(st(Id, St), Facts), Sts) ), Os1),
+    findall([X, P, Y], has_triple(S, E, X, P, Y), Ts0),
+    findall([X, P, Y], member(tr(X, P, Y), Facts), Ts1),
+    append(Os0, Os1, Os), append(Ts0, Ts1, Ts),
+    scene_from_observation(_{objects:Os, triples:Ts}, none, Combined),
+    primary_effect_missing(A, PreScene, Combined, _).
+
+%  expectation(+S, +Pre, +At, +Action, +Reported, -Expect): the scene the
+%  action model expects after Action from the observation Pre, or none (no
+%  observation before, the executor reported a failure, the action could not
+%  run there).
+expectation(S, Pre, At, Action, Reported, Expect) :-
+    (   Pre \== none, Reported \== false,
+        event_scene(S, Pre, At, PreScene),
+        \+ unmet_precondition(Action, PreScene, _),
+        catch(apply_action(Action, PreScene, Exp), _, fail)
+    ->  Expect = exp(Action, PreScene, Exp)
+    ;   Expect = none
     ).
+
+%  The object is unseen and its products are new: it is gone, not hidden.
+transformed(S, Prev, E, Id, C) :-
+    ( cracks_into(C, PC) ; slices_into(C, PC) ),
+    has_object(S, E, New, PC), \+ has_object(S, Prev, New, _),
+    (   sub_atom(New, 0, _, _, Id) -> true
+    ;   held_in(S, Prev, Id) -> true
+    ;   \+ ( has_object(S, Prev, Other, C), Other \== Id )
+    ), !.
+
+placed(S, E, Id) :- has_triple(S, E, Id, P, _), ( P == inside ; P == on_top_of ), !.
+held_in(S, E, Id) :- has_triple(S, E, Id, inside, robot_gripper), !.
+placement(S, E, Id, P, R) :-
+    has_triple(S, E, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper, !.
+
+%  X is where it was: unseen too (kept), or seen in the same place, not held.
+unmoved(S, Prev, E, X) :-
+    has_object(S, E, X, _),
+    (   carried(S, E, X) -> true
+    ;   \+ held_in(S, E, X), \+ held_in(S, Prev, X),
+        ( placement(S, Prev, X, P, R) -> placement(S, E, X, P1, R1), P1-R1 == P-R ; \+ placed(S, E, X) )
+    ).
+
+%  kept_state(+State, -Group): State persists while the observation names
+%  no state of Group (State's own group, State included).
+kept_state(St, G) :- member(G, [[open, closed], [toggled_on, toggled_off], [dirty, clean],
+                                [empty, filled_with_water, filled_with_coffee, filled_with_wine]]),
+                     memberchk(St, G), !.
+kept_state(St, [St]) :- memberchk(St, [sliced, cooked, broken]).
 
 get_list(D, K, L) :- ( get_dict(K, D, L0), is_list(L0) -> L = L0 ; L = [] ).
 
@@ -181,7 +323,8 @@ record_action_(S, Action, Reported, Sound, Obs, E) :-
     ( Sound == none -> true ; assertz(event_sound(S, E, Sound)) ),
     ( Reported == unknown -> true ; assertz(event_reported(S, E, Reported)) ),
     ( Pre == none -> true ; assertz(has_preconditions(S, E, Pre)) ),
-    record_observation_(S, Obs, Post, Seq),
+    expectation(S, Pre, At0, Action, Reported, Expect),
+    record_observation_(S, Obs, Expect, Post, Seq),
     assertz(has_postconditions(S, E, Post)),
     (   Action = navigate_to_obj(X), Reported \== false -> At = X
     ;   Action = pick_up(X), X == At0, Pre \== none,

@@ -241,4 +241,137 @@ test(hostile_strings_are_stored_verbatim) :-
     once(event_sound(S, A, halt)),
     session_robot_at(S, Id).
 
+		 /*******************************
+		 *       OBJECT PERMANENCE      *
+		 *******************************/
+
+% A robot sees only part of the kitchen: an observation that leaves out the
+% egg in the closed fridge, or the mug on a counter behind it, does not make
+% them vanish from the scene.
+test(an_unseen_object_keeps_its_class_states_and_place, [nondet]) :-
+    fresh_session(S), id(mug, M), id(counter, C), id(fridge, Fr), id(egg, Eg),
+    obs([o(M, 'Mug', [clean, empty]), o(C, 'CounterTop', []), o(Fr, 'Fridge', [closed]),
+         o(Eg, 'Egg', [cold])],
+        [[M, on_top_of, C], [Eg, inside, Fr], [M, near, C]], O1),
+    record_observation(S, O1, _),
+    obs([o(Fr, 'Fridge', [closed])], [], O2),          % only the fridge door in view
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    obj_class(Sc, M, 'Mug'), has_state(Sc, M, clean), rel(Sc, M, on_top_of, C),
+    obj_class(Sc, Eg, 'Egg'), rel(Sc, Eg, inside, Fr), has_state(Sc, Eg, cold),
+    rel(Sc, M, near, C),
+    world:carried(S, E2, M), \+ world:carried(S, E2, Fr).
+
+test(what_the_observation_says_wins_over_the_belief) :-
+    fresh_session(S), id(mug, M), id(counter, C), id(table, T),
+    obs([o(M, 'Mug', [dirty, empty]), o(C, 'CounterTop', []), o(T, 'DiningTable', [])],
+        [[M, on_top_of, C]], O1),
+    record_observation(S, O1, _),
+    obs([o(M, 'Mug', [clean, filled_with_water]), o(T, 'DiningTable', [])], [[M, on_top_of, T]], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    rel(Sc, M, on_top_of, T), \+ rel(Sc, M, on_top_of, C),
+    has_state(Sc, M, clean), \+ has_state(Sc, M, dirty),
+    has_state(Sc, M, filled_with_water), \+ has_state(Sc, M, empty),
+    obj_class(Sc, C, 'CounterTop').                   % the counter, unseen, is still there
+
+test(a_state_group_the_observation_leaves_out_is_kept) :-
+    fresh_session(S), id(mug, M), id(bread, B),
+    obs([o(M, 'Mug', [clean, filled_with_coffee]), o(B, 'Bread', [sliced])], [], O1),
+    record_observation(S, O1, _),
+    obs([o(M, 'Mug', []), o(B, 'Bread', [])], [], O2),   % a detector that names no state
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    has_state(Sc, M, clean), has_state(Sc, M, filled_with_coffee), has_state(Sc, B, sliced),
+    \+ world:carried(S, E2, M).
+
+test(an_unseen_object_that_was_held_has_no_place) :-
+    fresh_session(S), held_obs(O1), record_observation(S, O1, _),
+    id(counter, C), id(mug, M),
+    obs([o(C, 'CounterTop', [])], [], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    obj_class(Sc, M, 'Mug'), held(Sc, nothing), \+ support(Sc, M, _).
+
+test(an_object_that_turned_into_its_products_is_gone) :-
+    fresh_session(S), id(egg, Eg), id(pan, P), id(counter, C),
+    atom_concat(Eg, '|EggCracked_0', Cr),
+    obs([o(Eg, 'Egg', []), o(P, 'Pan', []), o(C, 'CounterTop', [])],
+        [[Eg, inside, robot_gripper], [P, on_top_of, C]], O1),
+    record_observation(S, O1, _),
+    obs([o(Cr, 'EggCracked', []), o(P, 'Pan', []), o(C, 'CounterTop', [])],
+        [[Cr, inside, robot_gripper], [P, on_top_of, C]], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    \+ obj_class(Sc, Eg, _), held(Sc, Cr).
+
+test(a_sliced_object_replaced_by_its_slices_is_gone_another_is_kept) :-
+    fresh_session(S), id(tomato, T), id(counter, C), id(bread, B),
+    atom_concat(T, '|TomatoSliced_0', T0),
+    obs([o(T, 'Tomato', []), o('Tomato|+09.00|+00.95|+09.00', 'Tomato', []), o(C, 'CounterTop', []),
+         o(B, 'Bread', [])],
+        [[T, on_top_of, C], ['Tomato|+09.00|+00.95|+09.00', on_top_of, C]], O1),
+    record_observation(S, O1, _),
+    obs([o(T0, 'TomatoSliced', []), o(C, 'CounterTop', []), o(B, 'Bread', [])], [[T0, on_top_of, C]], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    \+ obj_class(Sc, T, _), obj_class(Sc, 'Tomato|+09.00|+00.95|+09.00', 'Tomato').
+
+test(a_near_edge_to_an_object_that_moved_is_not_kept) :-
+    fresh_session(S), id(mug, M), id(counter, C), id(cup, Cu),
+    obs([o(M, 'Mug', []), o(C, 'CounterTop', []), o(Cu, 'Cup', [])],
+        [[M, on_top_of, C], [Cu, on_top_of, C], [Cu, near, M]], O1),
+    record_observation(S, O1, _),
+    obs([o(C, 'CounterTop', []), o(Cu, 'Cup', [])], [[Cu, inside, robot_gripper]], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    rel(Sc, M, on_top_of, C), \+ rel(Sc, Cu, near, M).
+
+test(forget_session_forgets_the_belief_too) :-
+    fresh_session(S), mug_obs(on_top_of, O1), record_observation(S, O1, _),
+    id(counter, C), obs([o(C, 'CounterTop', [])], [], O2), record_observation(S, O2, _),
+    forget_session(S),
+    nothing_stored_for(S).
+
+% The belief follows the action model where nothing is seen: the potato in the
+% closed microwave that was switched on is hot, the apple put away is where it
+% was put; when the observation shows the action did not happen (the
+% microwave is still off), nothing unseen changed either.
+micro_obs(MState, Obs) :-
+    id(micro, Mi), id(counter, C),
+    obs([o(Mi, 'Microwave', [closed, MState]), o(C, 'CounterTop', [])], [[Mi, on_top_of, C]], Obs).
+
+test(an_unseen_object_changes_as_the_action_model_expects) :-
+    fresh_session(S), id(micro, Mi), id(counter, C), P = 'Potato|+00.00|+01.00|+00.00',
+    obs([o(Mi, 'Microwave', [closed, toggled_off]), o(C, 'CounterTop', []), o(P, 'Potato', [cold])],
+        [[Mi, on_top_of, C], [P, inside, Mi]], O1),
+    record_observation(S, O1, _),
+    record_action(S, navigate_to_obj(Mi), true, none, O1, _),
+    micro_obs(toggled_on, O2),                        % the potato cannot be seen
+    record_action(S, toggle_on(Mi), true, none, O2, E),
+    has_postconditions(S, E, Post), event_scene(S, Post, Sc),
+    has_state(Sc, P, hot), \+ has_state(Sc, P, cold), rel(Sc, P, inside, Mi).
+
+test(an_action_the_observation_contradicts_changes_nothing_unseen) :-
+    fresh_session(S), id(micro, Mi), id(counter, C), P = 'Potato|+00.00|+01.00|+00.00',
+    obs([o(Mi, 'Microwave', [closed, toggled_off]), o(C, 'CounterTop', []), o(P, 'Potato', [cold])],
+        [[Mi, on_top_of, C], [P, inside, Mi]], O1),
+    record_observation(S, O1, _),
+    record_action(S, navigate_to_obj(Mi), true, none, O1, _),
+    micro_obs(toggled_off, O2),
+    record_action(S, toggle_on(Mi), true, none, O2, E),
+    has_postconditions(S, E, Post), event_scene(S, Post, Sc),
+    has_state(Sc, P, cold), \+ has_state(Sc, P, hot).
+
+test(an_object_put_away_out_of_view_is_where_it_was_put) :-
+    fresh_session(S), id(fridge, Fr), id(egg, Eg), id(counter, C),
+    obs([o(Fr, 'Fridge', [open]), o(C, 'CounterTop', []), o(Eg, 'Egg', [])],
+        [[Eg, inside, robot_gripper]], O1),
+    record_observation(S, O1, _),
+    record_action(S, navigate_to_obj(Fr), true, none, O1, _),
+    obs([o(Fr, 'Fridge', [open]), o(C, 'CounterTop', [])], [], O2),   % the egg is hidden at the back
+    record_action(S, put_in(Eg, Fr), true, none, O2, E),
+    has_postconditions(S, E, Post), event_scene(S, Post, Sc),
+    rel(Sc, Eg, inside, Fr), held(Sc, nothing).
+
 :- end_tests(world).
