@@ -115,16 +115,23 @@ reachable(Scene, Id) :-
     ->  true
     ).
 
-% A faucet is worked from its sink (and a stove knob from its burner): when the
-% scene graph relates the fixture to nothing by `near`, the robot at a sink
-% reaches its faucet.  A scene that does say which faucet is near which basin
-% is believed instead.
+% A faucet is worked from its sink (and a stove knob from its burner): the
+% robot at a sink reaches its faucet unless the scene graph puts the faucet
+% near *another* sink (a kitchen with two basins says which faucet is whose).
+% A `near` edge a noisy perception left out, or one to a cup beside the
+% faucet, says nothing about which sink it belongs to.  A Sink and the
+% SinkBasin in it are one fixture.
 fixture_of(Scene, Id, X) :-
     obj_class(Scene, Id, IC), obj_class(Scene, X, XC),
-    (   subclass_of(IC, 'Faucet'), ( subclass_of(XC, 'SinkBasin') ; subclass_of(XC, 'Sink') )
-    ;   subclass_of(IC, 'StoveKnob'), subclass_of(XC, 'StoveBurner')
+    (   subclass_of(IC, 'Faucet'), fixture_host(sink, XC), Kind = sink
+    ;   subclass_of(IC, 'StoveKnob'), fixture_host(burner, XC), Kind = burner
     ), !,
-    \+ rel(Scene, Id, near, _), \+ rel(Scene, _, near, Id).
+    \+ ( ( rel(Scene, Id, near, Y) ; rel(Scene, Y, near, Id) ),
+         Y \== X, obj_class(Scene, Y, YC), fixture_host(Kind, YC),
+         \+ support(Scene, Y, X), \+ support(Scene, X, Y) ).
+
+fixture_host(sink, C) :- ( subclass_of(C, 'SinkBasin') ; subclass_of(C, 'Sink') ), !.
+fixture_host(burner, C) :- subclass_of(C, 'StoveBurner'), !.
 
 is_floor(Scene, R) :- obj_class(Scene, R, C), subclass_of(C, 'Floor'), !.
 

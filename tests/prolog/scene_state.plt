@@ -270,4 +270,15 @@ test(a_near_relation_decides_which_faucet_a_sink_has) :-
                              triples:[[f1, near, b1], [f2, near, b2]]}, b1, S),
     reachable(S, f1), \+ reachable(S, f2).
 
+test(a_faucet_near_only_a_cup_is_still_the_faucet_of_its_sink) :-
+    % a noisy scene graph lost the faucet-basin edge but kept one to a cup
+    scene_from_observation(_{objects:[_{id:'Sink|1', class:'Sink', states:[]},
+                                      _{id:'Sink|1|SinkBasin', class:'SinkBasin', states:[]},
+                                      _{id:'Faucet|1', class:'Faucet', states:[toggled_off]},
+                                      _{id:'Cup|1', class:'Cup', states:[]}],
+                             triples:[['Sink|1|SinkBasin', inside, 'Sink|1'], ['Faucet|1', near, 'Cup|1'],
+                                      ['Faucet|1', near, 'Sink|1']]},
+                          'Sink|1|SinkBasin', S),
+    reachable(S, 'Faucet|1').
+
 :- end_tests(scene_state).
