@@ -184,3 +184,25 @@ def test_contents_of_a_held_plate_travel_with_the_gripper():
     assert ("bread_1_slice_2", "on_top_of", "plate_1") in triples(obs)
     spatial = [x for x in triples(obs) if x[1] in ("above", "under", "left_of", "right_of", "blocking")]
     assert not [x for x in spatial if "plate_1" in x or "bread_1_slice_2" in x]
+
+
+def test_an_object_touching_two_unrelated_receptacles_rests_on_the_one_under_it(metadata):
+    """AI2-THOR lists every receptacle an object touches, in no fixed order: a pan on its burner
+    whose handle lies over the counter rests on the burner, whichever comes first."""
+    for o in metadata["objects"]:
+        if o["objectId"] == PAN:
+            o["parentReceptacles"] = [CT, BURNER]
+    obs = observation_from_thor(metadata)
+    assert (PAN, "on_top_of", BURNER) in triples(obs)
+    assert (PAN, "on_top_of", CT) not in triples(obs)
+
+
+def test_the_innermost_receptacle_whatever_the_order_of_the_list(metadata):
+    for o in metadata["objects"]:
+        if o["objectId"] == APPLE:
+            o["parentReceptacles"] = [CT, BOWL]
+        if o["objectId"] == MUG:
+            o["parentReceptacles"] = [BASIN, SINK]
+    obs = observation_from_thor(metadata)
+    assert (APPLE, "inside", BOWL) in triples(obs)
+    assert (MUG, "inside", BASIN) in triples(obs)

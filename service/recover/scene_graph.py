@@ -18,7 +18,9 @@ Triples:
 
 * ``inside`` / ``on_top_of`` from ``parentReceptacles``, for the innermost receptacle only
   (AI2-THOR lists every receptacle an object rests in: the bowl *and* the counter under it; a
-  ``Sink`` *and* its ``SinkBasin``). The relation is the metadata's ``receptacleRelation`` when
+  ``Sink`` *and* its ``SinkBasin``), whatever the list's order. An object touching two
+  unrelated receptacles (a pot on a burner, its handle over the counter) rests on the one whose
+  centre is horizontally nearest its own. The relation is the metadata's ``receptacleRelation`` when
   present (the embedded kitchen says whether the robot put the object in or on), otherwise the
   receptacle's kind: containers (fridge, microwave, sink basin, cabinet, drawer, pot, bowl,
   mug, cup, coffee machine, toaster, garbage can, ...) hold things ``inside``; surfaces
@@ -187,8 +189,18 @@ def _innermost(oid: str, parents: list[str], by_id: Mapping[str, Mapping[str, An
                 return True
         return False
 
-    inner = [p for p in cands if not outer(p)]
-    return (inner or cands)[0]
+    inner = [p for p in cands if not outer(p)] or cands
+    if len(inner) > 1:
+        # Unrelated receptacles (a pot touching both its burner and the counter beside it,
+        # listed in no fixed order): it rests in or on the one it stands over, the receptacle
+        # whose centre is horizontally nearest its own; list order breaks ties.
+        c = _centre(by_id[oid]) if oid in by_id else None
+        if c is not None:
+            def gap(p: str) -> float:
+                q = _centre(by_id[p])
+                return math.inf if q is None else math.hypot(q[0] - c[0], q[2] - c[2])
+            return min(inner, key=gap)
+    return inner[0]
 
 
 class _View:
