@@ -192,10 +192,11 @@ record_observation_(S, Obs, Expect, E, Seq) :-
 %      unless the observation places it or it was in the gripper (a held
 %      object that is no longer seen is somewhere unknown), and its `near`
 %      edges to objects that did not move;
-%    - an object that turned into its products is not kept: it is unseen and
-%      a new object of its sliced or cracked class appeared (named after it,
-%      or it was held, or it was the only one of its class): the egg that
-%      became EggCracked, an apple AI2-THOR replaced by its slices;
+%    - an egg that became EggCracked is not kept: it is unseen and a new
+%      object of its cracked class appeared (named after it, or it was held,
+%      or it was the only one of its class); an apple AI2-THOR replaced by its
+%      slices is kept, `sliced`, where it was (the action model's view: the
+%      sliced object stays beside its slices);
 %    - an object that is listed keeps every state of a group the observation
 %      says nothing about: open/closed, toggled_on/toggled_off, dirty/clean,
 %      empty/filled_with_*, and the states that never revert (sliced,
@@ -234,9 +235,13 @@ belief_facts(S, Prev, E, Src, Facts) :-
     scene_objects(Src, Objs),
     findall(Id-C, ( member(Id-C, Objs), \+ has_object(S, E, Id, _),
                     \+ has_state(Src, Id, unmade),
-                    \+ transformed(S, Prev, E, Id, C) ), Unseen),
+                    \+ transformed(S, Prev, E, Id, C, cracked) ), Unseen),
     findall(obj(Id, C), member(Id-C, Unseen), Os),
-    findall(st(Id, St), ( member(Id-_, Unseen), has_state(Src, Id, St) ), Ss),
+    findall(st(Id, St), ( member(Id-C, Unseen),
+                          (   has_state(Src, Id, St)
+                          ;   transformed(S, Prev, E, Id, C, sliced), \+ has_state(Src, Id, sliced),
+                              St = sliced
+                          ) ), Ss),
     findall(tr(Id, P, R),
             ( member(Id-_, Unseen), \+ placed(S, E, Id), \+ held(Src, Id),
               once(( rel(Src, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper )),
@@ -276,9 +281,16 @@ expectation(S, Pre, At, Action, Reported, Expect) :-
     ;   Expect = none
     ).
 
-%  The object is unseen and its products are new: it is gone, not hidden.
-transformed(S, Prev, E, Id, C) :-
-    ( cracks_into(C, PC) ; slices_into(C, PC) ),
+%  transformed(+S, +Prev, +E, +Id, +C, -How): Id is unseen and new objects of
+%  its cracked (How = cracked) or sliced (How = sliced) class appeared, named
+%  after it, or it was held, or it was the only one of its class.  A cracked
+%  egg is gone (REFLECT's executor, INTERNALS.md §3).  A sliced object stays,
+%  `sliced`, where it was: AI2-THOR replaces it by its slices, the action
+%  model keeps it beside them, and a goal that asks for it sliced holds.
+transformed(S, Prev, E, Id, C, How) :-
+    (   cracks_into(C, PC), How = cracked
+    ;   slices_into(C, PC), How = sliced
+    ),
     has_object(S, E, New, PC), \+ has_object(S, Prev, New, _),
     (   sub_atom(New, 0, _, _, Id) -> true
     ;   held_in(S, Prev, Id) -> true

@@ -305,7 +305,8 @@ test(an_object_that_turned_into_its_products_is_gone) :-
     event_scene(S, E2, Sc),
     \+ obj_class(Sc, Eg, _), held(Sc, Cr).
 
-test(a_sliced_object_replaced_by_its_slices_is_gone_another_is_kept) :-
+test(a_sliced_object_replaced_by_its_slices_stays_sliced, [nondet]) :-
+    % AI2-THOR replaces a sliced tomato by its slices; the scene keeps it, sliced
     fresh_session(S), id(tomato, T), id(counter, C), id(bread, B),
     atom_concat(T, '|TomatoSliced_0', T0),
     obs([o(T, 'Tomato', []), o('Tomato|+09.00|+00.95|+09.00', 'Tomato', []), o(C, 'CounterTop', []),
@@ -315,7 +316,9 @@ test(a_sliced_object_replaced_by_its_slices_is_gone_another_is_kept) :-
     obs([o(T0, 'TomatoSliced', []), o(C, 'CounterTop', []), o(B, 'Bread', [])], [[T0, on_top_of, C]], O2),
     record_observation(S, O2, E2),
     event_scene(S, E2, Sc),
-    \+ obj_class(Sc, T, _), obj_class(Sc, 'Tomato|+09.00|+00.95|+09.00', 'Tomato').
+    has_state(Sc, T, sliced), rel(Sc, T, on_top_of, C),
+    obj_class(Sc, 'Tomato|+09.00|+00.95|+09.00', 'Tomato'),
+    \+ has_state(Sc, 'Tomato|+09.00|+00.95|+09.00', sliced).
 
 test(a_near_edge_to_an_object_that_moved_is_not_kept) :-
     fresh_session(S), id(mug, M), id(counter, C), id(cup, Cu),
