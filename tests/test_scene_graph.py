@@ -206,3 +206,17 @@ def test_the_innermost_receptacle_whatever_the_order_of_the_list(metadata):
     obs = observation_from_thor(metadata)
     assert (APPLE, "inside", BOWL) in triples(obs)
     assert (MUG, "inside", BASIN) in triples(obs)
+
+
+def test_a_knob_is_near_the_burner_it_switches_whatever_the_distance(metadata):
+    """A rear burner's knob sits at the front of the stove, more than half a metre away: the
+    robot at the burner still reaches the knob that works it (and only that one)."""
+    knob = next(o for o in metadata["objects"] if o["objectType"] == "StoveKnob")
+    far = {"x": 0.86, "y": 0.9, "z": -1.50}  # 0.9 m beside the burner
+    knob["position"] = dict(far)
+    knob["axisAlignedBoundingBox"]["center"] = dict(far)
+    obs = observation_from_thor(metadata)
+    near = {frozenset((a, b)) for a, _, b in triples(obs, "near")}
+    assert frozenset((knob["objectId"], BURNER)) in near
+    assert len([t for t in obs["triples"] if t[1] == "near" and knob["objectId"] in t]) == 1
+

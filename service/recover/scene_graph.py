@@ -28,7 +28,8 @@ Triples:
 * the gripper: ``[held, inside, robot_gripper]`` from ``inventoryObjects``/``isPickedUp``, or
   ``[nothing, inside, robot_gripper]``.
 * ``near``: centres within 0.5 m horizontally (INTERNALS.md §3), one triple per pair (ids in
-  sorted order; the relation is symmetric), floors left out. A held object counts where the
+  sorted order; the relation is symmetric), floors left out; a switch and what it switches
+  (a ``StoveKnob`` and the burner its ``controlledObjects`` name) are always near. A held object counts where the
   gripper holds it, in front of the robot, so after picking X up the robot still reaches what
   lay next to X.
 * ``above``/``under`` and ``left_of``/``right_of`` (REFLECT's thresholds): centres within
@@ -259,10 +260,13 @@ def observation_from_thor(metadata: Mapping[str, Any], *,
 
     # AI2-THOR switches a stove burner through its knob: the burner reports the knob's state.
     switched: dict[str, bool] = {}
+    controls: set[tuple[str, str]] = set()   # (switch, what it switches), both in the scene
     for o in objs:
         for c in o.get("controlledObjects") or []:
             if o.get("toggleable"):
                 switched[str(c)] = switched.get(str(c), False) or bool(o.get("isToggled"))
+                if str(c) in by_id and str(c) != str(o["objectId"]):
+                    controls.add(tuple(sorted((str(o["objectId"]), str(c)))))  # type: ignore[arg-type]
 
     objects = [{"id": oid, "class": str(o.get("objectType", "Object")),
                 "states": object_states(o, toggled=switched.get(oid))} for oid, o in by_id.items()]
@@ -306,7 +310,13 @@ def observation_from_thor(metadata: Mapping[str, Any], *,
             cb = centres[b]
             if math.hypot(ca[0] - cb[0], ca[2] - cb[2]) <= NEAR_DISTANCE:  # type: ignore[index]
                 triples.append([a, "near", b])
+                controls.discard((a, b))
                 full()
+    # a knob and the burner it switches are near whatever their distance: the robot at a rear
+    # burner reaches the knob at the front of the stove that works it
+    for a, b in sorted(controls):
+        triples.append([a, "near", b])
+        full()
 
     def chain(oid: str) -> set[str]:
         out, cur = set(), oid
