@@ -48,7 +48,7 @@ a transaction so a failed or interrupted update leaves nothing behind.
 :- use_module(library(pairs), [pairs_values/2]).
 :- use_module(scene_state, [scene_from_observation/3]).
 :- use_module(ontology, [cracks_into/2, slices_into/2]).
-:- use_module(scene_state, [scene_objects/2, has_state/3, rel/4, held/2]).
+:- use_module(scene_state, [scene_objects/2, has_state/3, rel/4, held/2, obj_prop/3]).
 :- use_module(action_model, [apply_action/3, unmet_precondition/3, primary_effect_missing/4]).
 :- use_module(library(lists), [append/2, memberchk/2]).
 
@@ -192,6 +192,9 @@ record_observation_(S, Obs, Expect, E, Seq) :-
 %      unless the observation places it or it was in the gripper (a held
 %      object that is no longer seen is somewhere unknown), and its `near`
 %      edges to objects that did not move;
+%    - what was in or on a dish (mug, bowl, plate, pan: a receptacle that
+%      can be picked up) that the observation shows open is not kept: who
+%      sees the bowl sees what is in it;
 %    - an egg that became EggCracked is not kept: it is unseen and a new
 %      object of its cracked class appeared (named after it, or it was held,
 %      or it was the only one of its class); an apple AI2-THOR replaced by its
@@ -235,7 +238,8 @@ belief_facts(S, Prev, E, Src, Facts) :-
     scene_objects(Src, Objs),
     findall(Id-C, ( member(Id-C, Objs), \+ has_object(S, E, Id, _),
                     \+ has_state(Src, Id, unmade),
-                    \+ transformed(S, Prev, E, Id, C, cracked) ), Unseen),
+                    \+ transformed(S, Prev, E, Id, C, cracked),
+                    \+ in_seen_dish(S, E, Src, Id) ), Unseen),
     findall(obj(Id, C), member(Id-C, Unseen), Os),
     findall(st(Id, St), ( member(Id-C, Unseen),
                           (   has_state(Src, Id, St)
@@ -296,6 +300,15 @@ transformed(S, Prev, E, Id, C, How) :-
     ;   held_in(S, Prev, Id) -> true
     ;   \+ ( has_object(S, Prev, Other, C), Other \== Id )
     ), !.
+
+%  Id was in or on a dish (a receptacle one can pick up: mug, bowl, plate,
+%  pan) that the observation shows, open: who sees the bowl sees what is in
+%  it, so Id is not there any more (a detection that flickered, an object
+%  taken out).  A counter, a fridge or a cabinet is not seen whole.
+in_seen_dish(S, E, Src, Id) :-
+    rel(Src, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper,
+    has_object(S, E, R, _), \+ has_obj_state(S, E, R, closed),
+    obj_prop(Src, R, 'Pickupable'), !.
 
 placed(S, E, Id) :- has_triple(S, E, Id, P, _), ( P == inside ; P == on_top_of ), !.
 held_in(S, E, Id) :- has_triple(S, E, Id, inside, robot_gripper), !.

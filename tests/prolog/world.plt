@@ -377,4 +377,18 @@ test(an_object_put_away_out_of_view_is_where_it_was_put) :-
     has_postconditions(S, E, Post), event_scene(S, Post, Sc),
     rel(Sc, Eg, inside, Fr), held(Sc, nothing).
 
+test(what_was_in_a_dish_that_is_seen_without_it_is_gone, [nondet]) :-
+    % a spoon detected once in the mug: the next frame shows the mug, empty
+    fresh_session(S), id(mug, M), id(counter, C), id(fridge, Fr), id(egg, Eg),
+    obs([o(M, 'Mug', [clean, empty]), o(C, 'CounterTop', []), o('Spoon|1', 'Spoon', []),
+         o(Fr, 'Fridge', [closed]), o(Eg, 'Egg', [])],
+        [[M, on_top_of, C], ['Spoon|1', inside, M], [Eg, inside, Fr]], O1),
+    record_observation(S, O1, _),
+    obs([o(M, 'Mug', [clean, empty]), o(C, 'CounterTop', []), o(Fr, 'Fridge', [closed])],
+        [[M, on_top_of, C]], O2),
+    record_observation(S, O2, E2),
+    event_scene(S, E2, Sc),
+    \+ obj_class(Sc, 'Spoon|1', _),
+    rel(Sc, Eg, inside, Fr).                          % the fridge is not a dish
+
 :- end_tests(world).
