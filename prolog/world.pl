@@ -236,7 +236,8 @@ assert_belief(S, E, tr(A, P, B)) :- assertz(has_triple(S, E, A, P, B)).
 %  objects observation E does not list.
 belief_facts(S, Prev, E, Src, Facts) :-
     scene_objects(Src, Objs),
-    findall(Id-C, ( member(Id-C, Objs), \+ has_object(S, E, Id, _),
+    findall(Id-C, ( member(Id-C, Objs), has_object(S, Prev, Id, _),   % not what Src made
+                    \+ has_object(S, E, Id, _),
                     \+ has_state(Src, Id, unmade),
                     \+ transformed(S, Prev, E, Id, C, cracked),
                     \+ in_seen_dish(S, E, Src, Id) ), Unseen),

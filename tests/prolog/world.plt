@@ -391,4 +391,17 @@ test(what_was_in_a_dish_that_is_seen_without_it_is_gone, [nondet]) :-
     \+ obj_class(Sc, 'Spoon|1', _),
     rel(Sc, Eg, inside, Fr).                          % the fridge is not a dish
 
+test(what_the_action_model_would_make_is_not_believed_before_it_is_seen) :-
+    % slicing out of view: the slices the model would make are not invented
+    fresh_session(S), id(bread, B), id(counter, C), id(knife, K),
+    obs([o(B, 'Bread', []), o(C, 'CounterTop', []), o(K, 'Knife', [])],
+        [[B, on_top_of, C], [K, inside, robot_gripper]], O1),
+    record_observation(S, O1, _),
+    record_action(S, navigate_to_obj(B), true, none, O1, _),
+    obs([o(C, 'CounterTop', []), o(K, 'Knife', [])], [[K, inside, robot_gripper]], O2),
+    record_action(S, slice_obj(B), true, none, O2, E),
+    has_postconditions(S, E, Post), event_scene(S, Post, Sc),
+    has_state(Sc, B, sliced),
+    \+ ( obj_class(Sc, X, 'BreadSliced'), X \== B ).
+
 :- end_tests(world).
