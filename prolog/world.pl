@@ -45,11 +45,13 @@ a transaction so a failed or interrupted update leaves nothing behind.
           ]).
 :- use_module(library(lists), [member/2]).
 :- use_module(library(apply), [maplist/3]).
-:- use_module(library(pairs), [pairs_values/2]).
+:- use_module(library(pairs), [pairs_values/2, group_pairs_by_key/2]).
 :- use_module(scene_state, [scene_from_observation/3]).
 :- use_module(ontology, [cracks_into/2, slices_into/2]).
 :- use_module(scene_state, [scene_objects/2, has_state/3, rel/4, held/2, obj_prop/3]).
-:- use_module(action_model, [apply_action/3, unmet_precondition/3, primary_effect_missing/4]).
+:- use_module(action_model, [apply_action/3, unmet_precondition/3, primary_effect_missing/4,
+                               action_objects/2]).
+:- use_module(library(assoc), [list_to_assoc/2, get_assoc/3, gen_assoc/3]).
 :- use_module(library(lists), [append/2, memberchk/2]).
 
 %  session(SessionId)
@@ -215,61 +217,86 @@ record_observation_(S, Obs, Expect, E, Seq) :-
 carry_forward(S, Prev, E, Expect) :-
     event_scene(S, Prev, none, PrevScene),
     (   Expect = exp(A, PreScene, Exp),
-        belief_facts(S, Prev, E, Exp, Facts),
-        \+ effect_contradicted(S, E, A, PreScene, Facts)
-    ->  Src = Exp
-    ;   belief_facts(S, Prev, E, PrevScene, Facts),
-        Src = PrevScene
+        src_index(Exp, IxE),
+        belief_facts(S, Prev, E, Exp, IxE, Facts0),
+        \+ effect_contradicted(S, E, A, PreScene, Facts0)
+    ->  Ix = IxE, Facts = Facts0
+    ;   src_index(PrevScene, Ix),
+        belief_facts(S, Prev, E, PrevScene, Ix, Facts)
     ),
-    forall(member(F, Facts), assert_belief(S, E, F)),
-    forall(( has_object(S, E, Id, _), \+ carried(S, E, Id),
-             has_state(Src, Id, St), kept_state(St, Group),
-             \+ ( member(G, Group), has_obj_state(S, E, Id, G) ) ),
-           assertz(has_obj_state(S, E, Id, St))).
+    Ix = ix(_, _, StsIx),
+    findall(Id-St, ( gen_assoc(Id, StsIx, Sts), has_object(S, E, Id, _),   % seen
+                     member(St, Sts), kept_state(St, Group),
+                     \+ ( member(G, Group), has_obj_state(S, E, Id, G) ) ), Kept),
+    forall(member(Id-St, Kept), assertz(has_obj_state(S, E, Id, St))),
+    forall(member(F, Facts), assert_belief(S, E, F)).
 
 assert_belief(S, E, obj(Id, C)) :- assertz(has_object(S, E, Id, C)), assertz(carried(S, E, Id)).
 assert_belief(S, E, st(Id, St)) :- assertz(has_obj_state(S, E, Id, St)).
 assert_belief(S, E, tr(A, P, B)) :- assertz(has_triple(S, E, A, P, B)).
 
-%  belief_facts(+S, +Prev, +E, +Src, -Facts): what the scene Src (the
+%  src_index(+Scene, -Index): the scene's relations by subject and by object
+%  and its states by object, so a belief costs O(n log n) in the scene's size
+%  rather than a scan of every relation for every unseen object.
+src_index(scene(_, Rels, Sts, _, _), ix(BySubj, ByObj, ById)) :-
+    findall(X-(P-Y), member(r(X, P, Y), Rels), SP0), keysort(SP0, SP),
+    group_pairs_by_key(SP, SG), list_to_assoc(SG, BySubj),
+    findall(Y-(X-P), member(r(X, P, Y), Rels), OP0), keysort(OP0, OP),
+    group_pairs_by_key(OP, OG), list_to_assoc(OG, ByObj),
+    group_pairs_by_key(Sts, StG), list_to_assoc(StG, ById).
+
+ix_list(Assoc, K, L) :- ( get_assoc(K, Assoc, L0) -> L = L0 ; L = [] ).
+
+%  belief_facts(+S, +Prev, +E, +Src, +Index, -Facts): what the scene Src (the
 %  expected scene after the action, or the previous one) says about the
 %  objects observation E does not list.
-belief_facts(S, Prev, E, Src, Facts) :-
+belief_facts(S, Prev, E, Src, ix(BySubj, ByObj, ById), Facts) :-
     scene_objects(Src, Objs),
     findall(Id-C, ( member(Id-C, Objs), has_object(S, Prev, Id, _),   % not what Src made
                     \+ has_object(S, E, Id, _),
-                    \+ has_state(Src, Id, unmade),
+                    ix_list(ById, Id, Sts), \+ memberchk(unmade, Sts),
                     \+ transformed(S, Prev, E, Id, C, cracked),
-                    \+ in_seen_dish(S, E, Src, Id) ), Unseen),
+                    ix_list(BySubj, Id, Out),
+                    \+ in_seen_dish(S, E, Src, Out) ), Unseen),
+    findall(Id-t, member(Id-_, Unseen), UK0), sort(UK0, UK), list_to_assoc(UK, UnseenIx),
     findall(obj(Id, C), member(Id-C, Unseen), Os),
-    findall(st(Id, St), ( member(Id-C, Unseen),
-                          (   has_state(Src, Id, St)
-                          ;   transformed(S, Prev, E, Id, C, sliced), \+ has_state(Src, Id, sliced),
+    findall(st(Id, St), ( member(Id-C, Unseen), ix_list(ById, Id, Sts),
+                          (   member(St, Sts)
+                          ;   \+ memberchk(sliced, Sts), transformed(S, Prev, E, Id, C, sliced),
                               St = sliced
                           ) ), Ss),
     findall(tr(Id, P, R),
             ( member(Id-_, Unseen), \+ placed(S, E, Id), \+ held(Src, Id),
-              once(( rel(Src, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper )),
-              ( has_object(S, E, R, _) ; memberchk(R-_, Unseen) ) ), Ps),
+              ix_list(BySubj, Id, Out),
+              once(( member(P-R, Out), ( P == inside ; P == on_top_of ), R \== robot_gripper )),
+              ( has_object(S, E, R, _) -> true ; get_assoc(R, UnseenIx, _) ) ), Ps),
     findall(tr(A, near, B),
             ( member(Id-_, Unseen),
-              ( rel(Src, Id, near, X), A = Id, B = X ; rel(Src, X, near, Id), A = X, B = Id ),
-              ( memberchk(X-_, Unseen) -> true ; unmoved(S, Prev, E, X) ),
+              (   ix_list(BySubj, Id, Out), member(near-X, Out), A = Id, B = X
+              ;   ix_list(ByObj, Id, In), member(X-near, In), A = X, B = Id
+              ),
+              ( get_assoc(X, UnseenIx, _) -> true ; unmoved(S, Prev, E, X) ),
               \+ has_triple(S, E, A, near, B) ), Ns0),
     sort(Ns0, Ns),
     append([Os, Ss, Ps, Ns], Facts).
 
 %  The observation contradicts the expected effect of the action (the
 %  microwave is seen off after toggle_on): what is unseen did not change
-%  either, so the belief falls back on the previous scene.
+%  either, so the belief falls back on the previous scene.  The effect is
+%  judged on the action's own objects (their states and relations, the
+%  gripper) and on which objects exist (the products of a slice or crack).
 effect_contradicted(S, E, A, PreScene, Facts) :-
+    action_objects(A, Ids),
     findall(_{id:Id, class:C, states:Sts},
-            ( has_object(S, E, Id, C), findall(St, has_obj_state(S, E, Id, St), Sts) ), Os0),
+            ( has_object(S, E, Id, C),
+              ( memberchk(Id, Ids) -> findall(St, has_obj_state(S, E, Id, St), Sts) ; Sts = [] ) ), Os0),
     findall(_{id:Id, class:C, states:Sts},
-            ( member(obj(Id, C), Facts), findall(St, member(st(Id, St), Facts), Sts) ), Os1),
-    findall([X, P, Y], has_triple(S, E, X, P, Y), Ts0),
-    findall([X, P, Y], member(tr(X, P, Y), Facts), Ts1),
-    append(Os0, Os1, Os), append(Ts0, Ts1, Ts),
+            ( member(obj(Id, C), Facts),
+              ( memberchk(Id, Ids) -> findall(St, member(st(Id, St), Facts), Sts) ; Sts = [] ) ), Os1),
+    findall([X, P, Y], ( member(X, Ids), has_triple(S, E, X, P, Y) ), Ts0),
+    findall([X, inside, robot_gripper], has_triple(S, E, X, inside, robot_gripper), Ts1),
+    findall([X, P, Y], ( member(tr(X, P, Y), Facts), memberchk(X, Ids) ), Ts2),
+    append(Os0, Os1, Os), append([Ts0, Ts1, Ts2], Ts),
     scene_from_observation(_{objects:Os, triples:Ts}, none, Combined),
     primary_effect_missing(A, PreScene, Combined, _).
 
@@ -302,12 +329,12 @@ transformed(S, Prev, E, Id, C, How) :-
     ;   \+ ( has_object(S, Prev, Other, C), Other \== Id )
     ), !.
 
-%  Id was in or on a dish (a receptacle one can pick up: mug, bowl, plate,
+%  Out: Id's relations as subject.  Id was in or on a dish (a receptacle one can pick up: mug, bowl, plate,
 %  pan) that the observation shows, open: who sees the bowl sees what is in
 %  it, so Id is not there any more (a detection that flickered, an object
 %  taken out).  A counter, a fridge or a cabinet is not seen whole.
-in_seen_dish(S, E, Src, Id) :-
-    rel(Src, Id, P, R), ( P == inside ; P == on_top_of ), R \== robot_gripper,
+in_seen_dish(S, E, Src, Out) :-
+    member(P-R, Out), ( P == inside ; P == on_top_of ), R \== robot_gripper,
     has_object(S, E, R, _), \+ has_obj_state(S, E, R, closed),
     obj_prop(Src, R, 'Pickupable'), !.
 
