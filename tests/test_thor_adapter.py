@@ -352,3 +352,21 @@ def test_resolver_numbers_by_type_in_objectid_order():
     r = IdResolver()
     r.reset({"objects": [{"objectId": "Mug|b", "objectType": "Mug"}, {"objectId": "Mug|a", "objectType": "Mug"}]})
     assert r.readable("Mug|a") == "mug_1" and r.readable("Mug|b") == "mug_2"
+
+
+def test_a_put_into_a_sink_goes_into_its_basin(env):
+    """REFLECT writes ``put_in Pot Sink``; AI2-THOR's receptacle is the Sink's SinkBasin."""
+    e, fake = env
+    sink = "Sink|+01.00|+00.92|+01.00"
+    fake.md["objects"] += [_obj(sink, "Sink", (1.0, 0.92, 1.0)),
+                           _obj(sink + "|SinkBasin", "SinkBasin", (1.0, 0.85, 1.0), receptacle=True,
+                                receptacleObjectIds=[], parentReceptacles=[sink])]
+    e.step("navigate_to_obj(mug_1)")
+    e.step("pick_up(mug_1)")
+    r = e.step(f"put_in(mug_1, {sink})")
+    assert r.success
+    assert fake.calls[-1] == ("PutObject", {"objectId": sink + "|SinkBasin", "forceAction": False,
+                                            "placeStationary": True})
+    e.step("pick_up(mug_1)")
+    e.step("put_in(mug_1, coffeemachine_1)")             # a receptacle is used as it is
+    assert fake.calls[-1][1]["objectId"] == CM

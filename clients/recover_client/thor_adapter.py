@@ -16,7 +16,8 @@ How our actions map to AI2-THOR (REFERENCE.md):
 * ``navigate_to_obj(X)`` — ``GetReachablePositions`` (cached per scene), then ``Teleport`` to the
   reachable position nearest X, turned to face it and looking down at it;
 * ``pick_up`` → ``PickupObject``; ``put_in``/``put_on`` → ``PutObject(objectId=R,
-  placeStationary=True)``; ``open_obj``/``close_obj`` → ``OpenObject``/``CloseObject``;
+  placeStationary=True)`` (into R's receptacle part when R is not a receptacle itself: a
+  ``Sink``'s ``SinkBasin``); ``open_obj``/``close_obj`` → ``OpenObject``/``CloseObject``;
 * ``toggle_on``/``toggle_off`` → ``ToggleObjectOn``/``Off``; a stove burner that is not
   toggleable itself is switched through the ``StoveKnob`` whose ``controlledObjects`` name it;
 * ``slice_obj`` → ``SliceObject`` (our contract: only with a knife in the gripper);
@@ -364,8 +365,20 @@ class ThorEnvironment:
     def _put(self, oid: str, rid: str, action: str) -> tuple[bool, str, str | None]:
         if self._held() != oid:
             return False, f"{oid} is not in the gripper", None
-        ok, err = self._send("PutObject", objectId=rid, forceAction=False, placeStationary=True)
+        ok, err = self._send("PutObject", objectId=self._receiving_part(rid), forceAction=False,
+                             placeStationary=True)
         return self._result(ok, err, action, str(self._obj(oid).get("objectType")))
+
+    def _receiving_part(self, rid: str) -> str:
+        """The receptacle that takes what is put into ``rid``: ``rid`` itself, or, when it is not a
+        receptacle, its receptacle part (REFLECT writes ``put_in Pot Sink``; in AI2-THOR the pot
+        goes into ``Sink|...|SinkBasin``)."""
+        target = self._obj(rid)
+        if not target or target.get("receptacle"):
+            return rid
+        parts = sorted(str(o["objectId"]) for o in self._event_md.get("objects", [])
+                       if str(o["objectId"]).startswith(rid + "|") and o.get("receptacle"))
+        return parts[0] if parts else rid
 
     def _do_put_in(self, oid: str, rid: str) -> tuple[bool, str, str | None]:
         return self._put(oid, rid, "put_in")
