@@ -8,6 +8,10 @@ report, its *preconditions* (the observation before) and *postconditions*
 object states.  Every fact is keyed by the session id, so sessions are
 isolated and `forget_session/1` deletes one completely.
 
+An observation event holds what was seen *and* what the session believes of
+what was not (object permanence, see carry_forward/4): a robot that sees only
+part of the kitchen does not make the rest vanish.
+
 Rules never assert: only the exported update predicates below do, each inside
 a transaction so a failed or interrupted update leaves nothing behind.
 */
