@@ -240,7 +240,11 @@ serving_place(S, R) :- obj_prop(S, R, 'HeatSource'), !.
 
 %! apply_action(+Action, +Scene0, -Scene) is det.
 %  The effects of Action, including the appliances' side effects.
-apply_action(navigate_to_obj(X), S0, S) :- set_at(S0, X, S).
+apply_action(navigate_to_obj(X), S0, S) :-
+    (   robot_at(S0, X)
+    ->  S = S0
+    ;   set_at(S0, X, S1), forget_blocking(S1, S)
+    ).
 apply_action(pick_up(O), S0, S) :-
     (   robot_at(S0, O), support(S0, O, R)
     ->  set_at(S0, R, S00)     % the robot still stands where the object was
@@ -275,6 +279,18 @@ apply_action(pour(O, T), S0, S) :-
     ;   S = S1
     ).
 
+% What blocks what is a matter of viewpoint (REFLECT: view overlap and
+% nearer, from the camera).  Walking up to X, the robot keeps looking at X
+% from about where it saw it, so what stood in front of X (or of what it
+% reaches at X) still does; what blocked anything else was seen from a
+% viewpoint it leaves, and is forgotten: the observation made where it goes
+% says what blocks there.  (S is the scene after the navigation.)
+forget_blocking(S, S1) :-
+    S = scene(Ob, R0, St, H, A),
+    exclude(stale_blocking(S), R0, R),
+    S1 = scene(Ob, R, St, H, A).
+stale_blocking(S, r(_, blocking, Y)) :- \+ reachable(S, Y).
+
 liquid_state(water, filled_with_water).
 liquid_state(coffee, filled_with_coffee).
 liquid_state(wine, filled_with_wine).
@@ -282,9 +298,17 @@ liquid_state(wine, filled_with_wine).
 place_slice(P, R, Id, S0, S) :-
     ( R == none -> S = S0 ; put_rel(S0, Id, P, R, S) ).
 
+% The robot put O where it could reach: what it just let go of is within its
+% reach afterwards.  When the put reached R only through `near` (the cup put
+% into the basin from its faucet), the robot now stands at R, as after a
+% pick-up it stands where the object was; otherwise it stays where it is.
 put_object(O, R, S0, S) :-
     ( obj_class(S0, R, RC) -> placement_relation(RC, P) ; P = on_top_of ),
-    place(O, R, P, S0, S).
+    place(O, R, P, S0, S1),
+    (   robot_at(S1, X), X \== none, X \== R, \+ reachable(S1, O)
+    ->  set_at(S1, R, S)
+    ;   S = S1
+    ).
 
 place(O, R, P, S0, S) :-
     remove_rels_of(S0, O, S1),

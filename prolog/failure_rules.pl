@@ -181,7 +181,7 @@ event_failure(ev(E, A, PreE, Pre, PostE, Post, Rep, _), failure('ActionExecution
     ),
     action_objects(A, Os), ( Os = [O|_] -> true ; O = none ),
     ( retried(E, A) -> Retried = true ; Retried = false ),
-    Info = _{obj:O, action:A, retried:Retried}.
+    Info = _{obj:O, action:A, retried:Retried, reported:Rep}.
 
 %  PerceptionFailure (wrong object).  The robot was to pick up O and holds
 %  another object X of another class: it took X for O (REFLECT's

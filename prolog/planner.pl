@@ -240,7 +240,9 @@ relevant_objects(S, Goals, Hints, Ids) :-
     ( held(S, H), H \== nothing -> Hd = [H] ; Hd = [] ),
     ( robot_at(S, At), At \== none, obj_class(S, At, _) -> Ats = [At] ; Ats = [] ),
     append([Xs0, Xs1, Subs, Tools, Hd, Ats], Core1),
-    ( spare_vessel(S, Goals, Core1, V) -> Core0 = [V|Core1] ; Core0 = Core1 ),
+    ( spare_vessel(S, Goals, Core1, V) -> Core2 = [V|Core1] ; Core2 = Core1 ),
+    findall(L, liquid_source(S, Goals, Core2, L), Ls),
+    append(Ls, Core2, Core0),
     sort(Core0, Core),
     findall(Y, ( member(X, Core), around(S, X, Y) ), Around),
     append(Core, Around, All0), sort(All0, Ids).
@@ -283,6 +285,23 @@ spare_vessel(S, Goals, Objs, V) :-
 vessel(S, X) :-
     obj_prop(S, X, 'Fillable'), obj_prop(S, X, 'Pickupable'),
     \+ has_state(S, X, broken), \+ is_filled(S, X).
+
+% A liquid goal (wine in the cup) that no faucet or coffee machine can meet
+% needs a vessel holding that liquid; when none of the objects already
+% relevant holds it (the wine went into the mug instead of the cup), the
+% first carriable one that does (one in the open before one shut in) joins
+% them, one per liquid.
+liquid_source(S, Goals, Objs, X) :-
+    findall(W, ( member(G, Goals), G = st(O, St), atom_concat(filled_with_, W, St),
+                 \+ goal_true_some(G, S),
+                 \+ ( member(Y, Objs), Y \== O, liquid(S, Y, W) ) ), Ws0),
+    sort(Ws0, Ws), member(W, Ws),
+    findall(Rank-X0, ( liquid(S, X0, W), obj_prop(S, X0, 'Pickupable'),
+                       \+ has_state(S, X0, broken), \+ goal_subject_of(Goals, W, X0),
+                       ( enclosing_closed(S, X0, _) -> Rank = 1 ; Rank = 0 ) ), Xs),
+    msort(Xs, [_-X|_]).
+goal_subject_of(Goals, W, X) :-
+    atom_concat(filled_with_, W, St), memberchk(st(X, St), Goals).
 
 % One counter to put things down on: the first one something relevant stands
 % on, else the first one.

@@ -53,7 +53,8 @@ validate_plan(S, Plan, Ctx, V) :-
 %  Failures: list of failure(Class, Info) with Info a dict of bindings (obj,
 %  resume, action, step, unmet…).  Recovery is
 %  recovery(Strategies, Instructions, NewPlan, Validated, Reason).
-recover(S, Plan, Ctx, Failures, Recovery) :-
+recover(S0, Plan, Ctx, Failures, Recovery) :-
+    doubt_location(S0, Failures, S),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
     statistics(cputime, C0), PD is C0 + 0.2, b_setval(recovery_planner_deadline, PD),
@@ -67,6 +68,18 @@ recover(S, Plan, Ctx, Failures, Recovery) :-
     ;   Ordered = [failure(_, Info)|_],
         fallback_reason(S, Plan, Ctx, Info, Reason),
         Recovery = recovery([], [], [], false, Reason)
+    ).
+
+% The executor refused an action the model held possible and reachable: the
+% belief most likely wrong is where the robot stands (a navigation that
+% silently went nowhere).  The recovery plans as if the robot stood nowhere,
+% so that it walks up again before it retries.
+doubt_location(S0, Failures, S) :-
+    (   member(failure('ActionExecutionFailure', I), Failures),
+        is_dict(I), get_dict(reported, I, false),
+        get_dict(action, I, A), reach_target(A, T), \+ held(S0, T)
+    ->  set_at(S0, none, S)
+    ;   S = S0
     ).
 
 % Safety failures are treated last so that their actions come first (their

@@ -554,4 +554,42 @@ test(add_navigation_stops_at_a_step_that_cannot_run) :-
     add_navigation(S, P, ctx([], []), P2),
     P2 == P.
 
+		 /*******************************
+		 *  REACH AFTER PUT, VIEWPOINTS *
+		 *******************************/
+
+% The robot at the faucet puts the cup into the basin (reached through
+% `near`): the cup it just let go of is within its reach, so it can take it
+% out again after the water ran, with no walk to the cup.
+test(what_the_robot_puts_down_through_near_stays_in_reach) :-
+    apply([], cup, faucet, put_in(cup, sink), S),
+    am(cup, C), reachable(S, C), on(S, cup, inside, sink).
+
+test(filling_a_cup_from_the_faucet_needs_no_walk_to_the_cup, R = ok(_)) :-
+    scene(cup, faucet, S),
+    maplist(ids, [put_in(cup, sink), toggle_on(faucet), toggle_off(faucet), pick_up(cup)], Plan),
+    project(S, Plan, ctx([], []), R).
+
+% A put on the robot's own station leaves it where it stands.
+test(a_put_within_reach_does_not_move_the_robot, At == Cm) :-
+    apply([], mug, cm, put_in(mug, cm), S), am(cm, Cm), robot_at(S, At).
+
+% Blocking is seen from a viewpoint: what blocked the tomato as seen from the
+% coffee machine says nothing once the robot has walked to the stove; what
+% blocks the object the robot walks up to still does.
+test(blocking_seen_elsewhere_is_forgotten_after_a_navigation) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S0),
+    ids(navigate_to_obj(burner), A), apply_action(A, S0, S),
+    am(tomato, T), \+ blocker(S, T, _).
+
+test(blocking_of_the_navigation_target_is_kept, B == Cup) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S0),
+    ids(navigate_to_obj(tomato), A), apply_action(A, S0, S),
+    am(tomato, T), am(cup, Cup), blocker(S, T, B).
+
+test(a_plan_walking_elsewhere_first_is_not_predicted_blocked, R = ok(_)) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S),
+    maplist(ids, [navigate_to_obj(pan), navigate_to_obj(tomato), pick_up(tomato)], Plan),
+    project(S, Plan, ctx([], []), R).
+
 :- end_tests(action_model).

@@ -116,6 +116,25 @@ test(a_mug_full_of_wine_is_poured_out_before_brewing) :-
     before(pour(M, Sk), put_in(M, Cm), Plan),
     before(toggle_on(Cm), put_on(M, Tb), Plan).
 
+% The wine went into the mug instead of the cup, and the bottle is empty: the
+% mug (which neither the goals nor the hints name) is the only source of the
+% wine the cup needs, so it is relevant and poured into the cup.
+test(the_liquid_a_goal_needs_is_fetched_from_the_vessel_that_holds_it) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, filled_with_wine]),
+           o(bottle, 'WineBottle', [empty])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter), held(bottle)], S),
+    maplist(kid, [cup, mug, bottle], [C, M, B]),
+    relevant_objects(S, [st(C, filled_with_wine)], [B, C], Ids), memberchk(M, Ids),
+    planned(S, [st(C, filled_with_wine)], [hints([B, C])], Plan),
+    memberchk(pour(M, C), Plan).
+
+test(a_vessel_holding_the_liquid_is_not_relevant_when_a_relevant_one_does) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, filled_with_wine]),
+           o(bottle, 'WineBottle', [filled_with_wine])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter), held(bottle)], S),
+    maplist(kid, [cup, mug, bottle], [C, M, B]),
+    relevant_objects(S, [st(C, filled_with_wine)], [B, C], Ids), \+ memberchk(M, Ids).
+
 test(a_foreign_object_is_taken_out_of_the_coffee_machine) :-
     scene([o(mug, 'Mug', [clean, empty]), o(apple, 'Apple', [clean])],
           [t(mug, on_top_of, counter), t(apple, inside, cm)], S),

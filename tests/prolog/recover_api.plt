@@ -127,7 +127,8 @@ test(action_success_false_is_the_executor_report) :-
     api(_{op:"step", session:S, action:A, observation:O1, plan:[B]}, _),
     api(_{op:"step", session:S, action:B, action_success:false, observation:O1, plan:[]}, R),
     R.failures = [F], F.class == "ActionExecutionFailure",
-    R.recovery.plan = [P1], P1.name == "pick_up".
+    % refused where the model held it possible: walk up again, then retry
+    R.recovery.plan = [N, P1], N.name == "navigate_to_obj", N.args == ["x1"], P1.name == "pick_up".
 
 test(observe_monitors_without_an_action) :-
     mug_scene("x1", "Mug", held, O1), new_session(S, O1),

@@ -158,11 +158,31 @@ test(an_action_without_effect_is_retried) :-
     memberchk('RetryFailedAction', Strategies),
     Plan = [toggle_on(Cm)|Rest].
 
+% The executor refused a pick-up the model held possible: the robot may not
+% stand where the model thinks, so it walks up to the mug again and retries.
 test(a_failed_pick_up_is_retried) :-
     coffee_session(S, []), coffee_plan(P), id(mug, M),
     run_to(S, P, 2, [2-reported_false], Fs, Rest),
     recovered(S, Rest, Fs, _, Plan),
-    Plan = [pick_up(M)|Rest].
+    Plan = [navigate_to_obj(M), pick_up(M)|Rest].
+
+% A navigation that silently went nowhere: the put into the coffee machine is
+% refused next.  Retrying the put where the robot stands would fail forever;
+% the recovery walks to the coffee machine first.
+test(a_refused_put_after_a_silent_navigation_walks_up_again) :-
+    coffee_session(S, []), coffee_plan(P), id(mug, M), id(cm, Cm),
+    run_to(S, P, 4, [4-reported_false], Fs, Rest),
+    classes(Fs, ['ActionExecutionFailure']),
+    recovered(S, Rest, Fs, _, Plan),
+    Plan = [navigate_to_obj(Cm), put_in(M, Cm)|_].
+
+% An action with no effect that the executor reported done (the world ignored
+% it): the robot is where it was, the retry needs no walk.
+test(an_unreported_no_effect_put_is_retried_in_place) :-
+    coffee_session(S, []), coffee_plan(P), id(mug, M), id(cm, Cm),
+    run_to(S, P, 4, [4-no_effect], Fs, Rest),
+    recovered(S, Rest, Fs, _, Plan),
+    Plan = [put_in(M, Cm)|_].
 
 test(a_perception_failure_recovers_with_a_valid_plan) :-
     % a mug seen as a cup: the wash plan (a cup fits the sink basin too)
