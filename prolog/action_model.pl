@@ -334,11 +334,19 @@ chill(I, S0, S) :- set_states(S0, I, [hot], [cold], S).
 
 % Putting something into (or onto) a running appliance, or into a pan that
 % stands on a running burner, has the appliance's effects at once.
+% A basin under a running faucet fills and rinses what is put into it (the
+% faucet was switched on first, the cup put under the water after).
 appliance_chain(R, S0, S) :-
     (   has_state(S0, R, toggled_on) -> appliance_effects(R, S0, S)
     ;   support(S0, R, R2), has_state(S0, R2, toggled_on) -> appliance_effects(R2, S0, S)
+    ;   running_faucet_over(S0, R, F) -> appliance_effects(F, S0, S)
     ;   S = S0
     ).
+
+running_faucet_over(S, B, F) :-
+    obj_class(S, B, BC), ( subclass_of(BC, 'SinkBasin') ; subclass_of(BC, 'Sink') ), !,
+    ( rel(S, F, near, B) ; rel(S, B, near, F) ),
+    obj_prop(S, F, 'WaterSource'), has_state(S, F, toggled_on), !.
 
 %! appliance_effects(+Appliance, +Scene0, -Scene) is det.
 appliance_effects(M, S0, S) :-
@@ -401,6 +409,10 @@ primary_effect_missing(crack_obj(O), B, A, [O, cracked]) :-
     \+ ( obj_class(B, O, C), cracks_into(C, PC), new_object_of(B, A, PC) ).
 primary_effect_missing(pour(O, _), B, A, [O, empty]) :-
     is_filled(B, O), is_filled(A, O).
+primary_effect_missing(pour(O, T), B, A, [T, LS]) :-   % poured, but not into T
+    liquid(B, O, L), liquid_state(L, LS),
+    obj_prop(B, T, 'Fillable'), \+ drain(B, T), \+ is_filled(B, T), \+ has_state(B, T, broken),
+    obj_class(A, T, _), \+ is_filled(A, T).
 
 placed(A, O, R) :- ( rel(A, O, inside, R) ; rel(A, O, on_top_of, R) ), !.
 

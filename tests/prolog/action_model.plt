@@ -423,6 +423,33 @@ test(no_primary_effect_missing_after_a_faithful_execution) :-
            ( ids(A, AI), scene(Over, Held, At, Pre), apply_action(AI, Pre, Post),
              \+ primary_effect_missing(AI, Pre, Post, _) )).
 
+% Poured, but the liquid went elsewhere (into the mug next to the cup): the
+% bottle is empty, yet the empty cup it was poured into is still empty.
+test(a_pour_whose_target_stayed_empty_misses_its_effect, M == [cup, filled_with_wine]) :-
+    Over = [o('Bottle|+01.10|+00.90|-00.40', 'WineBottle', [filled_with_wine])],
+    Bottle = 'Bottle|+01.10|+00.90|-00.40',
+    scene(Over, nothing, counter, S0), set_held(S0, Bottle, Pre),
+    set_states(Pre, Bottle, [filled_with_wine], [empty], Post),
+    am(cup, C), primary_effect_missing(pour(Bottle, C), Pre, Post, M0), ids_back(M0, M).
+
+test(a_pour_into_a_full_target_or_a_sink_needs_no_filled_target) :-
+    Bottle = 'Bottle|+01.10|+00.90|-00.40',
+    Over = [o(Bottle, 'WineBottle', [filled_with_wine]), cup-[clean, filled_with_water]],
+    scene(Over, nothing, counter, S0), set_held(S0, Bottle, Pre),
+    set_states(Pre, Bottle, [filled_with_wine], [empty], Post),
+    am(cup, C), am(sink, Sk),
+    \+ primary_effect_missing(pour(Bottle, C), Pre, Post, _),
+    \+ primary_effect_missing(pour(Bottle, Sk), Pre, Post, _).
+
+% The faucet runs first and the cup is put under the water after: it fills.
+test(a_cup_put_into_the_basin_under_a_running_faucet_fills) :-
+    apply([faucet-[toggled_on]], cup, sink, put_in(cup, sink), S),
+    st(S, cup, filled_with_water).
+
+test(a_cup_put_into_the_basin_of_a_faucet_that_is_off_stays_empty) :-
+    apply([], cup, sink, put_in(cup, sink), S),
+    st(S, cup, empty).
+
 test(primary_effect_missing_when_nothing_changed) :-
     forall(member(Over-Held-At-A-Missing,
                   [ []-nothing-counter-pick_up(mug)-[mug, inside, robot_gripper],
