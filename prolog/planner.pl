@@ -179,12 +179,18 @@ fit(S, X) :- \+ has_state(S, X, broken), \+ has_state(S, X, dirty).
 %  Obj cannot serve its goals any more, so a fit object of its class serves
 %  them instead: it is broken, or it is food that got dirty and cannot be
 %  washed (no sink basin of the scene takes its class: AI2-THOR's slices do
-%  not go into a sink), such as a slice that fell on the floor.  A dirty mug
-%  is washed, not replaced.
+%  not go into a sink), such as a slice that fell on the floor, or dirty food
+%  with a fit twin of its class (the other slice of the loaf), which serves
+%  as well as the washed one would.  A dirty mug is washed, not replaced.
 unusable(S, X) :- has_state(S, X, broken), !.
 unusable(S, X) :-
     has_state(S, X, dirty), obj_prop(S, X, 'Food'), obj_class(S, X, C),
-    \+ ( obj_class(S, _Basin, BC), subclass_of(BC, 'SinkBasin'), can_be_placed_in(C, BC) ).
+    (   \+ ( obj_class(S, _Basin, BC), subclass_of(BC, 'SinkBasin'), can_be_placed_in(C, BC) )
+    ->  true
+    ;   % food is as good as its clean twin: the slice that fell is left
+        % (washing it is one way, the other slice of the same loaf another)
+        obj_class(S, Y, C), Y \== X, fit(S, Y), !
+    ).
 
 % A product an action makes (a slice, a cracked egg) that is not made yet:
 % absent from the scene, or declared with the state `unmade`.

@@ -135,6 +135,26 @@ test(a_vessel_holding_the_liquid_is_not_relevant_when_a_relevant_one_does) :-
     maplist(kid, [cup, mug, bottle], [C, M, B]),
     relevant_objects(S, [st(C, filled_with_wine)], [B, C], Ids), \+ memberchk(M, Ids).
 
+% The tomato slice the goal names fell and got dirty; the other slice of the
+% same tomato is clean: it serves the goal as well as the washed one would,
+% and the plan is shorter (no trip to the sink).
+test(a_dirty_slice_is_served_by_its_clean_twin) :-
+    scene([o(tomato_slice_1, 'TomatoSliced', [dirty]), o(tomato_slice_2, 'TomatoSliced', [clean]),
+           o(plate, 'Plate', [clean])],
+          [t(tomato_slice_1, on_top_of, floor), t(tomato_slice_2, on_top_of, counter), t(plate, on_top_of, table)], S),
+    maplist(kid, [tomato_slice_1, tomato_slice_2, plate, sink], [T1, T2, Pl, Sk]),
+    planned(S, [r(T1, on_top_of, Pl)], Plan),
+    memberchk(put_on(T2, Pl), Plan),
+    \+ memberchk(put_in(T1, Sk), Plan).
+
+test(a_dirty_slice_without_a_twin_is_washed) :-
+    scene([o(tomato_slice_1, 'TomatoSliced', [dirty]), o(plate, 'Plate', [clean])],
+          [t(tomato_slice_1, on_top_of, floor), t(plate, on_top_of, table)], S),
+    maplist(kid, [tomato_slice_1, plate, sink], [T1, Pl, Sk]),
+    planned(S, [r(T1, on_top_of, Pl)], Plan),
+    memberchk(put_in(T1, Sk), Plan),
+    last(Plan, put_on(T1, Pl)).
+
 test(a_foreign_object_is_taken_out_of_the_coffee_machine) :-
     scene([o(mug, 'Mug', [clean, empty]), o(apple, 'Apple', [clean])],
           [t(mug, on_top_of, counter), t(apple, inside, cm)], S),
