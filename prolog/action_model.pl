@@ -204,6 +204,13 @@ purpose_violation(A, S0, _, Goals, filled_container(C, L)) :-
     \+ unmet_precondition(A, SE, _),
     apply_action(A, SE, SE1), is_filled(SE1, C), !.
 
+% The plan pours C into a target the success condition wants filled with W
+% while C holds another liquid L (the kettle of coffee poured on the plant).
+purpose_violation(pour(C, T), S0, _, Goals, filled_container(C, L)) :-
+    member(st(T, WS), Goals), liquid_state(W, WS),
+    liquid(S0, C, L), L \== W,
+    obj_prop(S0, T, 'Fillable'), \+ is_filled(S0, T), !.
+
 % The action would fill C with W (were C empty), C holds another liquid L, and
 % later the plan pours C into a target the success condition wants filled with
 % W (the kettle of coffee filled at the faucet to water the plant).

@@ -450,6 +450,18 @@ test(a_cup_put_into_the_basin_of_a_faucet_that_is_off_stays_empty) :-
     apply([], cup, sink, put_in(cup, sink), S),
     st(S, cup, empty).
 
+% Pouring coffee where the success condition wants water: the source holds
+% the wrong liquid (OccupiedByLiquidFailure), seen before the pour.
+test(pouring_the_wrong_liquid_into_a_goal_target_is_a_filled_container, V == filled_container(cup, coffee)) :-
+    scene([cup-[clean, filled_with_coffee]], cup, dining, S),
+    am(mug2, M2), ids(pour(cup, mug2), A),
+    project(S, [A], ctx([], [st(M2, filled_with_water)]), fail(1, _, quality(V0), _)), ids_back(V0, V).
+
+test(pouring_the_wanted_liquid_is_no_violation, R = ok(_)) :-
+    scene([cup-[clean, filled_with_water]], cup, dining, S),
+    am(mug2, M2), ids(pour(cup, mug2), A),
+    project(S, [A], ctx([], [st(M2, filled_with_water)]), R).
+
 test(primary_effect_missing_when_nothing_changed) :-
     forall(member(Over-Held-At-A-Missing,
                   [ []-nothing-counter-pick_up(mug)-[mug, inside, robot_gripper],
