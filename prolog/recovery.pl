@@ -53,8 +53,9 @@ validate_plan(S, Plan, Ctx, V) :-
 %  Failures: list of failure(Class, Info) with Info a dict of bindings (obj,
 %  resume, action, step, unmet…).  Recovery is
 %  recovery(Strategies, Instructions, NewPlan, Validated, Reason).
-recover(S0, Plan, Ctx, Failures, Recovery) :-
-    doubt_location(S0, Failures, S),
+recover(S0, Plan, Ctx, Failures0, Recovery) :-
+    doubt_location(S0, Failures0, S),
+    standing_hazards(S, Failures0, Failures),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
     statistics(cputime, C0), PD is C0 + 0.2, b_setval(recovery_planner_deadline, PD),
@@ -80,6 +81,23 @@ doubt_location(S0, Failures, S) :-
         get_dict(action, I, A), reach_target(A, T), \+ held(S0, T)
     ->  set_at(S0, none, S)
     ;   S = S0
+    ).
+
+% Shards are a hazard until they are cleared away (BrokenObjectHazardFailure),
+% not only at the step that broke them: a recovery of a later failure (the
+% pick-up of the shards that had no effect) still clears every broken glass or
+% ceramic object that lies outside a garbage can, or it would forget them.
+standing_hazards(S, Fs0, Fs) :-
+    findall(failure('BrokenObjectHazardFailure', _{obj:O}),
+            ( has_state(S, O, broken), \+ held(S, O), shatters(S, O),
+              \+ in_garbage(S, O, 0),
+              \+ ( member(failure('BrokenObjectHazardFailure', I), Fs0), is_dict(I), get_dict(obj, I, O) ) ),
+            New),
+    append(Fs0, New, Fs).
+in_garbage(S, O, D) :-
+    D < 5, support(S, O, R),
+    (   obj_class(S, R, C), subclass_of(C, 'GarbageCan') -> true
+    ;   D1 is D + 1, in_garbage(S, R, D1)
     ).
 
 % Safety failures are treated last so that their actions come first (their

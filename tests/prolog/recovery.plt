@@ -107,6 +107,21 @@ test(the_shards_of_a_broken_mug_go_to_the_garbage_first) :-
     memberchk('DisposeOfBrokenObject', Strategies),
     before(put_in(M, Gc), pick_up(M2), Plan).
 
+% The mug broke; on the way to clear the shards the pick-up had no effect.
+% The recovery of that failure must still clear them: the shards are a
+% hazard until they are in the garbage, whatever failure is being recovered.
+test(shards_left_by_an_earlier_failure_are_still_cleared) :-
+    coffee_session(S, []), coffee_plan([N1, P1, N2|_]),
+    id(floor, Fl), id(mug, M), id(mug2, M2), id(garbage, Gc), id(cm, Cm), id(table, Tb),
+    P = [N1, P1, N2, navigate_to_obj(M), pick_up(M), navigate_to_obj(Gc), put_in(M, Gc),
+         navigate_to_obj(M2), pick_up(M2), navigate_to_obj(Cm), put_in(M2, Cm), toggle_on(Cm),
+         toggle_off(Cm), pick_up(M2), navigate_to_obj(Tb), put_on(M2, Tb)],
+    run_to(S, P, 5, [3-drop(Fl, [broken]), 5-no_effect], Fs, Rest),
+    classes(Fs, ['ActionExecutionFailure']),
+    recovered(S, Rest, Fs, Strategies, Plan),
+    memberchk('DisposeOfBrokenObject', Strategies),
+    before(put_in(M, Gc), put_on(M2, Tb), Plan).
+
 test(the_shards_go_to_the_garbage_also_when_the_spare_mug_is_shut_away) :-
     % the spare mug is in the closed fridge: the template alone does not run, the
     % repair opens the fridge, and the shards are still cleared first
