@@ -282,15 +282,34 @@ class_property_of(S, T, P) :- obj_prop(S, T, P), !.
 % (the plan's mug broke), one more: the first fit vessel, one in the open
 % before one in a closed receptacle.  Only then, so that the search does not
 % branch over every cup of the kitchen.
+%  The same holds for what the liquid's source does not take (AI2-THOR puts
+%  no cup into the coffee machine): the coffee is brewed in a mug the machine
+%  takes and poured into the cup.
 spare_vessel(S, Goals, Objs, V) :-
-    once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, _, St),
-           obj_class(S, O, _), \+ obj_prop(S, O, 'Pickupable'), \+ goal_true_some(G, S) )),
-    \+ ( member(X, Objs), vessel(S, X) ),
-    findall(Rank-X, ( vessel(S, X), ( enclosing_closed(S, X, _) -> Rank = 1 ; Rank = 0 ) ), Vs),
+    once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, W, St),
+           obj_class(S, O, _), \+ carriable_to_source(S, O, W), \+ goal_true_some(G, S) )),
+    \+ ( member(X, Objs), X \== O, vessel_for(S, W, X) ),
+    findall(Rank-X, ( vessel_for(S, W, X), X \== O,
+                      ( enclosing_closed(S, X, _) -> Rank = 1 ; Rank = 0 ) ), Vs),
     msort(Vs, [_-V|_]).
 vessel(S, X) :-
     obj_prop(S, X, 'Fillable'), obj_prop(S, X, 'Pickupable'),
     \+ has_state(S, X, broken), \+ is_filled(S, X).
+% X can carry W from its source: a vessel the source takes (water: a sink
+% basin, coffee: a coffee machine; any vessel for a liquid with no source).
+vessel_for(S, W, X) :-
+    vessel(S, X),
+    ( liquid_source_class(W, _) -> accepted_by_source(S, X, W) ; true ).
+% O itself can be taken to its liquid's source (or the liquid has none).
+carriable_to_source(S, O, W) :-
+    obj_prop(S, O, 'Pickupable'),
+    ( liquid_source_class(W, _) -> accepted_by_source(S, O, W) ; true ).
+accepted_by_source(S, X, W) :-
+    obj_class(S, X, XC), liquid_source_class(W, K),
+    obj_class(S, Src, SC), ( K = prop(P) -> obj_prop(S, Src, P) ; subclass_of(SC, K) ),
+    can_be_placed_in(XC, SC), !.
+liquid_source_class(water, 'SinkBasin').
+liquid_source_class(coffee, prop('CoffeeSource')).
 
 % A liquid goal (wine in the cup) that no faucet or coffee machine can meet
 % needs a vessel holding that liquid; when none of the objects already

@@ -155,6 +155,16 @@ test(a_dirty_slice_without_a_twin_is_washed) :-
     memberchk(put_in(T1, Sk), Plan),
     last(Plan, put_on(T1, Pl)).
 
+% AI2-THOR's coffee machine takes a mug, not a cup: coffee for the cup is
+% brewed in the mug and poured into the cup.
+test(coffee_for_a_cup_is_brewed_in_a_mug_and_poured) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, empty])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter)], S),
+    maplist(kid, [cup, mug, cm], [C, M, Cm]),
+    planned(S, [st(C, filled_with_coffee)], [hints([C])], Plan),
+    before(put_in(M, Cm), pour(M, C), Plan),
+    \+ memberchk(put_in(C, Cm), Plan).
+
 test(a_foreign_object_is_taken_out_of_the_coffee_machine) :-
     scene([o(mug, 'Mug', [clean, empty]), o(apple, 'Apple', [clean])],
           [t(mug, on_top_of, counter), t(apple, inside, cm)], S),
