@@ -462,6 +462,19 @@ repair_candidate(S, Plan, Ctx, fail(K, _, unmet(U), SB), 'MissingStepFailure', i
     between_down(K, 1, J), K - J =< 6,
     insert_at(J, Acts, Plan, NewPlan),
     ignore(S = S).
+% The hand is full because a put was left out: the held object goes onto a
+% receptacle the plan itself works with (the pan onto the burner the plan
+% walked to and later switches on), not only onto a counter.
+repair_candidate(_, Plan, _, fail(K, _, unmet(hand_full(H)), SB), 'MissingStepFailure', insert(J, [Put]), NewPlan) :-
+    obj_class(SB, H, HC),
+    findall(R, ( member(A, Plan), action_objects(A, Os), member(R, Os), R \== H,
+                 obj_prop(SB, R, 'Receptacle'), obj_class(SB, R, RC), can_be_placed_in(HC, RC),
+                 \+ ( subclass_of(RC, 'CounterTop') ) ), Rs0),
+    sort(Rs0, Rs), member(R, Rs),
+    obj_class(SB, R, RC), placement_relation(RC, P),
+    ( P == inside -> Put = put_in(H, R) ; Put = put_on(H, R) ),
+    between_down(K, 1, J), K - J =< 6,
+    insert_at(J, [Put], Plan, NewPlan).
 repair_candidate(S, Plan, _, goal_unmet(Missing, _), 'MissingStepFailure', insert(J, Acts), NewPlan) :-
     member(G, Missing), goal_achievers(G, S, Acts),
     length(Plan, N), N1 is N + 1,
@@ -583,6 +596,19 @@ achievers(no_slicing_tool, SB, _, Acts) :-
     ( held(SB, nothing) -> Acts = [pick_up(K)]
     ; held(SB, H), counter_for(SB, C), Acts = [put_on(H, C), pick_up(K)] ).
 achievers(occupied(R, Occ), SB, _, [pick_up(Occ), put_on(Occ, C)]) :- counter_for(SB, C), R \== C.
+% A product no step makes (the slice_obj is missing): the action that makes
+% it, on its own source when the name says which, else on an object whose
+% class makes that product (REFLECT cracks an egg in the gripper).
+achievers(not_made(O), SB, _, Acts) :-
+    obj_class(SB, O, PC),
+    (   has_state(SB, O, product_of(P)) -> true
+    ;   obj_class(SB, P, C), P \== O, \+ has_state(SB, P, unmade),
+        ( slices_into(C, PC) ; cracks_into(C, PC) )
+    ),
+    obj_class(SB, P, C2),
+    (   slices_into(C2, PC) -> Acts = [slice_obj(P)]
+    ;   cracks_into(C2, PC), ( held(SB, P) -> Acts = [crack_obj(P)] ; Acts = [pick_up(P), crack_obj(P)] )
+    ).
 achievers(blocked(_, B), SB, _, [pick_up(B), put_on(B, C)]) :- counter_for(SB, C).
 
 %! goal_achievers(+Goal, +Scene, -Actions) is nondet.

@@ -317,6 +317,39 @@ test(a_missing_brewing_step_is_inserted) :-
     before(put_in(M, Cm), toggle_on(Cm), Plan),
     before(toggle_on(Cm), pick_up(M), Plan).
 
+% The slicing step is missing: the slice the plan then picks up is made by
+% inserting slice_obj of the loaf it comes from (the knife is already held).
+test(a_missing_slicing_step_is_inserted) :-
+    sandwich_goals(G), prep(S, [], G, []), sandwich_plan(P0), id(bread, Br),
+    subtract(P0, [slice_obj(Br)], P),
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    atom_concat(Br, '_slice_1', BS),
+    before(slice_obj(Br), pick_up(BS), Plan).
+
+% The same with a readable product name that does not say whose slice it is.
+test(a_missing_slicing_step_is_inserted_for_a_readable_product_name) :-
+    id(tomato, To), id(plate, Pl), id(bread, Br),
+    sandwich_plan(P0), sandwich_goals(G0), atom_concat(To, '_slice_1', TS0),
+    maplist(rename(TS0, tomatosliced_1), P0, P1), subtract(P1, [slice_obj(To)], P),
+    maplist(rename(TS0, tomatosliced_1), G0, G),
+    prep(S, [], G, []),
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(slice_obj(To), pick_up(tomatosliced_1), Plan),
+    memberchk(put_on(tomatosliced_1, Pl), Plan), memberchk(slice_obj(Br), Plan).
+
+% The put of the pan onto the burner is missing: the robot walks on with the
+% pan and cannot take the egg.  The pan goes onto the burner the plan walked
+% to and switches on (a counter would leave the egg uncooked).
+test(a_missing_put_goes_onto_the_receptacle_the_plan_works_with) :-
+    egg_goals(G), prep(S, [], G, [untriple(pan), t(pan, on_top_of, counter)]),
+    egg_plan([NF, OF, PE, CF|Rest]), maplist(id, [pan, burner], [Pa, Bu]),
+    P = [navigate_to_obj(Pa), pick_up(Pa), navigate_to_obj(Bu), NF, OF, PE, CF|Rest],
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(put_on(Pa, Bu), toggle_on(Bu), Plan).
+
 test(a_missing_open_step_is_inserted) :-
     egg_goals(G), prep(S, [], G, []), egg_plan([A, _Open|Rest]), id(fridge, Fr), id(egg, E),
     P = [A|Rest],
