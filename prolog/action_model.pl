@@ -204,6 +204,13 @@ purpose_violation(A, S0, _, Goals, filled_container(C, L)) :-
     \+ unmet_precondition(A, SE, _),
     apply_action(A, SE, SE1), is_filled(SE1, C), !.
 
+% The plan pours C into a target the success condition wants filled with W
+% while C holds another liquid L (the kettle of coffee poured on the plant).
+purpose_violation(pour(C, T), S0, _, Goals, filled_container(C, L)) :-
+    member(st(T, WS), Goals), liquid_state(W, WS),
+    liquid(S0, C, L), L \== W,
+    obj_prop(S0, T, 'Fillable'), \+ is_filled(S0, T), !.
+
 % The action would fill C with W (were C empty), C holds another liquid L, and
 % later the plan pours C into a target the success condition wants filled with
 % W (the kettle of coffee filled at the faucet to water the plant).
@@ -240,7 +247,11 @@ serving_place(S, R) :- obj_prop(S, R, 'HeatSource'), !.
 
 %! apply_action(+Action, +Scene0, -Scene) is det.
 %  The effects of Action, including the appliances' side effects.
-apply_action(navigate_to_obj(X), S0, S) :- set_at(S0, X, S).
+apply_action(navigate_to_obj(X), S0, S) :-
+    (   robot_at(S0, X)
+    ->  S = S0
+    ;   set_at(S0, X, S1), forget_blocking(S1, S)
+    ).
 apply_action(pick_up(O), S0, S) :-
     (   robot_at(S0, O), support(S0, O, R)
     ->  set_at(S0, R, S00)     % the robot still stands where the object was
@@ -275,6 +286,18 @@ apply_action(pour(O, T), S0, S) :-
     ;   S = S1
     ).
 
+% What blocks what is a matter of viewpoint (REFLECT: view overlap and
+% nearer, from the camera).  Walking up to X, the robot keeps looking at X
+% from about where it saw it, so what stood in front of X (or of what it
+% reaches at X) still does; what blocked anything else was seen from a
+% viewpoint it leaves, and is forgotten: the observation made where it goes
+% says what blocks there.  (S is the scene after the navigation.)
+forget_blocking(S, S1) :-
+    S = scene(Ob, R0, St, H, A),
+    exclude(stale_blocking(S), R0, R),
+    S1 = scene(Ob, R, St, H, A).
+stale_blocking(S, r(_, blocking, Y)) :- \+ reachable(S, Y).
+
 liquid_state(water, filled_with_water).
 liquid_state(coffee, filled_with_coffee).
 liquid_state(wine, filled_with_wine).
@@ -282,9 +305,17 @@ liquid_state(wine, filled_with_wine).
 place_slice(P, R, Id, S0, S) :-
     ( R == none -> S = S0 ; put_rel(S0, Id, P, R, S) ).
 
+% The robot put O where it could reach: what it just let go of is within its
+% reach afterwards.  When the put reached R only through `near` (the cup put
+% into the basin from its faucet), the robot now stands at R, as after a
+% pick-up it stands where the object was; otherwise it stays where it is.
 put_object(O, R, S0, S) :-
     ( obj_class(S0, R, RC) -> placement_relation(RC, P) ; P = on_top_of ),
-    place(O, R, P, S0, S).
+    place(O, R, P, S0, S1),
+    (   robot_at(S1, X), X \== none, X \== R, \+ reachable(S1, O)
+    ->  set_at(S1, R, S)
+    ;   S = S1
+    ).
 
 place(O, R, P, S0, S) :-
     remove_rels_of(S0, O, S1),
@@ -310,11 +341,19 @@ chill(I, S0, S) :- set_states(S0, I, [hot], [cold], S).
 
 % Putting something into (or onto) a running appliance, or into a pan that
 % stands on a running burner, has the appliance's effects at once.
+% A basin under a running faucet fills and rinses what is put into it (the
+% faucet was switched on first, the cup put under the water after).
 appliance_chain(R, S0, S) :-
     (   has_state(S0, R, toggled_on) -> appliance_effects(R, S0, S)
     ;   support(S0, R, R2), has_state(S0, R2, toggled_on) -> appliance_effects(R2, S0, S)
+    ;   running_faucet_over(S0, R, F) -> appliance_effects(F, S0, S)
     ;   S = S0
     ).
+
+running_faucet_over(S, B, F) :-
+    obj_class(S, B, BC), ( subclass_of(BC, 'SinkBasin') ; subclass_of(BC, 'Sink') ), !,
+    ( rel(S, F, near, B) ; rel(S, B, near, F) ),
+    obj_prop(S, F, 'WaterSource'), has_state(S, F, toggled_on), !.
 
 %! appliance_effects(+Appliance, +Scene0, -Scene) is det.
 appliance_effects(M, S0, S) :-
@@ -377,6 +416,10 @@ primary_effect_missing(crack_obj(O), B, A, [O, cracked]) :-
     \+ ( obj_class(B, O, C), cracks_into(C, PC), new_object_of(B, A, PC) ).
 primary_effect_missing(pour(O, _), B, A, [O, empty]) :-
     is_filled(B, O), is_filled(A, O).
+primary_effect_missing(pour(O, T), B, A, [T, LS]) :-   % poured, but not into T
+    liquid(B, O, L), liquid_state(L, LS),
+    obj_prop(B, T, 'Fillable'), \+ drain(B, T), \+ is_filled(B, T), \+ has_state(B, T, broken),
+    obj_class(A, T, _), \+ is_filled(A, T).
 
 placed(A, O, R) :- ( rel(A, O, inside, R) ; rel(A, O, on_top_of, R) ), !.
 

@@ -179,12 +179,18 @@ fit(S, X) :- \+ has_state(S, X, broken), \+ has_state(S, X, dirty).
 %  Obj cannot serve its goals any more, so a fit object of its class serves
 %  them instead: it is broken, or it is food that got dirty and cannot be
 %  washed (no sink basin of the scene takes its class: AI2-THOR's slices do
-%  not go into a sink), such as a slice that fell on the floor.  A dirty mug
-%  is washed, not replaced.
+%  not go into a sink), such as a slice that fell on the floor, or dirty food
+%  with a fit twin of its class (the other slice of the loaf), which serves
+%  as well as the washed one would.  A dirty mug is washed, not replaced.
 unusable(S, X) :- has_state(S, X, broken), !.
 unusable(S, X) :-
     has_state(S, X, dirty), obj_prop(S, X, 'Food'), obj_class(S, X, C),
-    \+ ( obj_class(S, _Basin, BC), subclass_of(BC, 'SinkBasin'), can_be_placed_in(C, BC) ).
+    (   \+ ( obj_class(S, _Basin, BC), subclass_of(BC, 'SinkBasin'), can_be_placed_in(C, BC) )
+    ->  true
+    ;   % food is as good as its clean twin: the slice that fell is left
+        % (washing it is one way, the other slice of the same loaf another)
+        obj_class(S, Y, C), Y \== X, fit(S, Y), !
+    ).
 
 % A product an action makes (a slice, a cracked egg) that is not made yet:
 % absent from the scene, or declared with the state `unmade`.
@@ -240,7 +246,9 @@ relevant_objects(S, Goals, Hints, Ids) :-
     ( held(S, H), H \== nothing -> Hd = [H] ; Hd = [] ),
     ( robot_at(S, At), At \== none, obj_class(S, At, _) -> Ats = [At] ; Ats = [] ),
     append([Xs0, Xs1, Subs, Tools, Hd, Ats], Core1),
-    ( spare_vessel(S, Goals, Core1, V) -> Core0 = [V|Core1] ; Core0 = Core1 ),
+    ( spare_vessel(S, Goals, Core1, V) -> Core2 = [V|Core1] ; Core2 = Core1 ),
+    findall(L, liquid_source(S, Goals, Core2, L), Ls),
+    append(Ls, Core2, Core0),
     sort(Core0, Core),
     findall(Y, ( member(X, Core), around(S, X, Y) ), Around),
     append(Core, Around, All0), sort(All0, Ids).
@@ -274,15 +282,51 @@ class_property_of(S, T, P) :- obj_prop(S, T, P), !.
 % (the plan's mug broke), one more: the first fit vessel, one in the open
 % before one in a closed receptacle.  Only then, so that the search does not
 % branch over every cup of the kitchen.
+%  The same holds for what the liquid's source does not take (AI2-THOR puts
+%  no cup into the coffee machine): the coffee is brewed in a mug the machine
+%  takes and poured into the cup.
 spare_vessel(S, Goals, Objs, V) :-
-    once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, _, St),
-           obj_class(S, O, _), \+ obj_prop(S, O, 'Pickupable'), \+ goal_true_some(G, S) )),
-    \+ ( member(X, Objs), vessel(S, X) ),
-    findall(Rank-X, ( vessel(S, X), ( enclosing_closed(S, X, _) -> Rank = 1 ; Rank = 0 ) ), Vs),
+    once(( member(G, Goals), G = st(O, St), atom_concat(filled_with_, W, St),
+           obj_class(S, O, _), \+ carriable_to_source(S, O, W), \+ goal_true_some(G, S) )),
+    \+ ( member(X, Objs), X \== O, vessel_for(S, W, X) ),
+    findall(Rank-X, ( vessel_for(S, W, X), X \== O,
+                      ( enclosing_closed(S, X, _) -> Rank = 1 ; Rank = 0 ) ), Vs),
     msort(Vs, [_-V|_]).
 vessel(S, X) :-
     obj_prop(S, X, 'Fillable'), obj_prop(S, X, 'Pickupable'),
     \+ has_state(S, X, broken), \+ is_filled(S, X).
+% X can carry W from its source: a vessel the source takes (water: a sink
+% basin, coffee: a coffee machine; any vessel for a liquid with no source).
+vessel_for(S, W, X) :-
+    vessel(S, X),
+    ( liquid_source_class(W, _) -> accepted_by_source(S, X, W) ; true ).
+% O itself can be taken to its liquid's source (or the liquid has none).
+carriable_to_source(S, O, W) :-
+    obj_prop(S, O, 'Pickupable'),
+    ( liquid_source_class(W, _) -> accepted_by_source(S, O, W) ; true ).
+accepted_by_source(S, X, W) :-
+    obj_class(S, X, XC), liquid_source_class(W, K),
+    obj_class(S, Src, SC), ( K = prop(P) -> obj_prop(S, Src, P) ; subclass_of(SC, K) ),
+    can_be_placed_in(XC, SC), !.
+liquid_source_class(water, 'SinkBasin').
+liquid_source_class(coffee, prop('CoffeeSource')).
+
+% A liquid goal (wine in the cup) that no faucet or coffee machine can meet
+% needs a vessel holding that liquid; when none of the objects already
+% relevant holds it (the wine went into the mug instead of the cup), the
+% first carriable one that does (one in the open before one shut in) joins
+% them, one per liquid.
+liquid_source(S, Goals, Objs, X) :-
+    findall(W, ( member(G, Goals), G = st(O, St), atom_concat(filled_with_, W, St),
+                 \+ goal_true_some(G, S),
+                 \+ ( member(Y, Objs), Y \== O, liquid(S, Y, W) ) ), Ws0),
+    sort(Ws0, Ws), member(W, Ws),
+    findall(Rank-X0, ( liquid(S, X0, W), obj_prop(S, X0, 'Pickupable'),
+                       \+ has_state(S, X0, broken), \+ goal_subject_of(Goals, W, X0),
+                       ( enclosing_closed(S, X0, _) -> Rank = 1 ; Rank = 0 ) ), Xs),
+    msort(Xs, [_-X|_]).
+goal_subject_of(Goals, W, X) :-
+    atom_concat(filled_with_, W, St), memberchk(st(X, St), Goals).
 
 % One counter to put things down on: the first one something relevant stands
 % on, else the first one.

@@ -53,7 +53,9 @@ validate_plan(S, Plan, Ctx, V) :-
 %  Failures: list of failure(Class, Info) with Info a dict of bindings (obj,
 %  resume, action, step, unmet…).  Recovery is
 %  recovery(Strategies, Instructions, NewPlan, Validated, Reason).
-recover(S, Plan, Ctx, Failures, Recovery) :-
+recover(S0, Plan, Ctx, Failures0, Recovery) :-
+    doubt_location(S0, Failures0, S),
+    standing_hazards(S, Failures0, Failures),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
     statistics(cputime, C0), PD is C0 + 0.2, b_setval(recovery_planner_deadline, PD),
@@ -67,6 +69,35 @@ recover(S, Plan, Ctx, Failures, Recovery) :-
     ;   Ordered = [failure(_, Info)|_],
         fallback_reason(S, Plan, Ctx, Info, Reason),
         Recovery = recovery([], [], [], false, Reason)
+    ).
+
+% The executor refused an action the model held possible and reachable: the
+% belief most likely wrong is where the robot stands (a navigation that
+% silently went nowhere).  The recovery plans as if the robot stood nowhere,
+% so that it walks up again before it retries.
+doubt_location(S0, Failures, S) :-
+    (   member(failure('ActionExecutionFailure', I), Failures),
+        is_dict(I), get_dict(reported, I, false),
+        get_dict(action, I, A), reach_target(A, T), \+ held(S0, T)
+    ->  set_at(S0, none, S)
+    ;   S = S0
+    ).
+
+% Shards are a hazard until they are cleared away (BrokenObjectHazardFailure),
+% not only at the step that broke them: a recovery of a later failure (the
+% pick-up of the shards that had no effect) still clears every broken glass or
+% ceramic object that lies outside a garbage can, or it would forget them.
+standing_hazards(S, Fs0, Fs) :-
+    findall(failure('BrokenObjectHazardFailure', _{obj:O}),
+            ( has_state(S, O, broken), \+ held(S, O), shatters(S, O),
+              \+ in_garbage(S, O, 0),
+              \+ ( member(failure('BrokenObjectHazardFailure', I), Fs0), is_dict(I), get_dict(obj, I, O) ) ),
+            New),
+    append(Fs0, New, Fs).
+in_garbage(S, O, D) :-
+    D < 5, support(S, O, R),
+    (   obj_class(S, R, C), subclass_of(C, 'GarbageCan') -> true
+    ;   D1 is D + 1, in_garbage(S, R, D1)
     ).
 
 % Safety failures are treated last so that their actions come first (their
@@ -431,6 +462,19 @@ repair_candidate(S, Plan, Ctx, fail(K, _, unmet(U), SB), 'MissingStepFailure', i
     between_down(K, 1, J), K - J =< 6,
     insert_at(J, Acts, Plan, NewPlan),
     ignore(S = S).
+% The hand is full because a put was left out: the held object goes onto a
+% receptacle the plan itself works with (the pan onto the burner the plan
+% walked to and later switches on), not only onto a counter.
+repair_candidate(_, Plan, _, fail(K, _, unmet(hand_full(H)), SB), 'MissingStepFailure', insert(J, [Put]), NewPlan) :-
+    obj_class(SB, H, HC),
+    findall(R, ( member(A, Plan), action_objects(A, Os), member(R, Os), R \== H,
+                 obj_prop(SB, R, 'Receptacle'), obj_class(SB, R, RC), can_be_placed_in(HC, RC),
+                 \+ ( subclass_of(RC, 'CounterTop') ) ), Rs0),
+    sort(Rs0, Rs), member(R, Rs),
+    obj_class(SB, R, RC), placement_relation(RC, P),
+    ( P == inside -> Put = put_in(H, R) ; Put = put_on(H, R) ),
+    between_down(K, 1, J), K - J =< 6,
+    insert_at(J, [Put], Plan, NewPlan).
 repair_candidate(S, Plan, _, goal_unmet(Missing, _), 'MissingStepFailure', insert(J, Acts), NewPlan) :-
     member(G, Missing), goal_achievers(G, S, Acts),
     length(Plan, N), N1 is N + 1,
@@ -552,6 +596,19 @@ achievers(no_slicing_tool, SB, _, Acts) :-
     ( held(SB, nothing) -> Acts = [pick_up(K)]
     ; held(SB, H), counter_for(SB, C), Acts = [put_on(H, C), pick_up(K)] ).
 achievers(occupied(R, Occ), SB, _, [pick_up(Occ), put_on(Occ, C)]) :- counter_for(SB, C), R \== C.
+% A product no step makes (the slice_obj is missing): the action that makes
+% it, on its own source when the name says which, else on an object whose
+% class makes that product (REFLECT cracks an egg in the gripper).
+achievers(not_made(O), SB, _, Acts) :-
+    obj_class(SB, O, PC),
+    (   has_state(SB, O, product_of(P)) -> true
+    ;   obj_class(SB, P, C), P \== O, \+ has_state(SB, P, unmade),
+        ( slices_into(C, PC) ; cracks_into(C, PC) )
+    ),
+    obj_class(SB, P, C2),
+    (   slices_into(C2, PC) -> Acts = [slice_obj(P)]
+    ;   cracks_into(C2, PC), ( held(SB, P) -> Acts = [crack_obj(P)] ; Acts = [pick_up(P), crack_obj(P)] )
+    ).
 achievers(blocked(_, B), SB, _, [pick_up(B), put_on(B, C)]) :- counter_for(SB, C).
 
 %! goal_achievers(+Goal, +Scene, -Actions) is nondet.

@@ -423,6 +423,45 @@ test(no_primary_effect_missing_after_a_faithful_execution) :-
            ( ids(A, AI), scene(Over, Held, At, Pre), apply_action(AI, Pre, Post),
              \+ primary_effect_missing(AI, Pre, Post, _) )).
 
+% Poured, but the liquid went elsewhere (into the mug next to the cup): the
+% bottle is empty, yet the empty cup it was poured into is still empty.
+test(a_pour_whose_target_stayed_empty_misses_its_effect, M == [cup, filled_with_wine]) :-
+    Over = [o('Bottle|+01.10|+00.90|-00.40', 'WineBottle', [filled_with_wine])],
+    Bottle = 'Bottle|+01.10|+00.90|-00.40',
+    scene(Over, nothing, counter, S0), set_held(S0, Bottle, Pre),
+    set_states(Pre, Bottle, [filled_with_wine], [empty], Post),
+    am(cup, C), primary_effect_missing(pour(Bottle, C), Pre, Post, M0), ids_back(M0, M).
+
+test(a_pour_into_a_full_target_or_a_sink_needs_no_filled_target) :-
+    Bottle = 'Bottle|+01.10|+00.90|-00.40',
+    Over = [o(Bottle, 'WineBottle', [filled_with_wine]), cup-[clean, filled_with_water]],
+    scene(Over, nothing, counter, S0), set_held(S0, Bottle, Pre),
+    set_states(Pre, Bottle, [filled_with_wine], [empty], Post),
+    am(cup, C), am(sink, Sk),
+    \+ primary_effect_missing(pour(Bottle, C), Pre, Post, _),
+    \+ primary_effect_missing(pour(Bottle, Sk), Pre, Post, _).
+
+% The faucet runs first and the cup is put under the water after: it fills.
+test(a_cup_put_into_the_basin_under_a_running_faucet_fills) :-
+    apply([faucet-[toggled_on]], cup, sink, put_in(cup, sink), S),
+    st(S, cup, filled_with_water).
+
+test(a_cup_put_into_the_basin_of_a_faucet_that_is_off_stays_empty) :-
+    apply([], cup, sink, put_in(cup, sink), S),
+    st(S, cup, empty).
+
+% Pouring coffee where the success condition wants water: the source holds
+% the wrong liquid (OccupiedByLiquidFailure), seen before the pour.
+test(pouring_the_wrong_liquid_into_a_goal_target_is_a_filled_container, V == filled_container(cup, coffee)) :-
+    scene([cup-[clean, filled_with_coffee]], cup, dining, S),
+    am(mug2, M2), ids(pour(cup, mug2), A),
+    project(S, [A], ctx([], [st(M2, filled_with_water)]), fail(1, _, quality(V0), _)), ids_back(V0, V).
+
+test(pouring_the_wanted_liquid_is_no_violation, R = ok(_)) :-
+    scene([cup-[clean, filled_with_water]], cup, dining, S),
+    am(mug2, M2), ids(pour(cup, mug2), A),
+    project(S, [A], ctx([], [st(M2, filled_with_water)]), R).
+
 test(primary_effect_missing_when_nothing_changed) :-
     forall(member(Over-Held-At-A-Missing,
                   [ []-nothing-counter-pick_up(mug)-[mug, inside, robot_gripper],
@@ -553,5 +592,43 @@ test(add_navigation_stops_at_a_step_that_cannot_run) :-
     scene(nothing, counter, S),
     add_navigation(S, P, ctx([], []), P2),
     P2 == P.
+
+		 /*******************************
+		 *  REACH AFTER PUT, VIEWPOINTS *
+		 *******************************/
+
+% The robot at the faucet puts the cup into the basin (reached through
+% `near`): the cup it just let go of is within its reach, so it can take it
+% out again after the water ran, with no walk to the cup.
+test(what_the_robot_puts_down_through_near_stays_in_reach) :-
+    apply([], cup, faucet, put_in(cup, sink), S),
+    am(cup, C), reachable(S, C), on(S, cup, inside, sink).
+
+test(filling_a_cup_from_the_faucet_needs_no_walk_to_the_cup, R = ok(_)) :-
+    scene(cup, faucet, S),
+    maplist(ids, [put_in(cup, sink), toggle_on(faucet), toggle_off(faucet), pick_up(cup)], Plan),
+    project(S, Plan, ctx([], []), R).
+
+% A put on the robot's own station leaves it where it stands.
+test(a_put_within_reach_does_not_move_the_robot, At == Cm) :-
+    apply([], mug, cm, put_in(mug, cm), S), am(cm, Cm), robot_at(S, At).
+
+% Blocking is seen from a viewpoint: what blocked the tomato as seen from the
+% coffee machine says nothing once the robot has walked to the stove; what
+% blocks the object the robot walks up to still does.
+test(blocking_seen_elsewhere_is_forgotten_after_a_navigation) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S0),
+    ids(navigate_to_obj(burner), A), apply_action(A, S0, S),
+    am(tomato, T), \+ blocker(S, T, _).
+
+test(blocking_of_the_navigation_target_is_kept, B == Cup) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S0),
+    ids(navigate_to_obj(tomato), A), apply_action(A, S0, S),
+    am(tomato, T), am(cup, Cup), blocker(S, T, B).
+
+test(a_plan_walking_elsewhere_first_is_not_predicted_blocked, R = ok(_)) :-
+    scene([t(cup, blocking, tomato)], nothing, cm, S),
+    maplist(ids, [navigate_to_obj(pan), navigate_to_obj(tomato), pick_up(tomato)], Plan),
+    project(S, Plan, ctx([], []), R).
 
 :- end_tests(action_model).

@@ -116,6 +116,55 @@ test(a_mug_full_of_wine_is_poured_out_before_brewing) :-
     before(pour(M, Sk), put_in(M, Cm), Plan),
     before(toggle_on(Cm), put_on(M, Tb), Plan).
 
+% The wine went into the mug instead of the cup, and the bottle is empty: the
+% mug (which neither the goals nor the hints name) is the only source of the
+% wine the cup needs, so it is relevant and poured into the cup.
+test(the_liquid_a_goal_needs_is_fetched_from_the_vessel_that_holds_it) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, filled_with_wine]),
+           o(bottle, 'WineBottle', [empty])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter), held(bottle)], S),
+    maplist(kid, [cup, mug, bottle], [C, M, B]),
+    relevant_objects(S, [st(C, filled_with_wine)], [B, C], Ids), memberchk(M, Ids),
+    planned(S, [st(C, filled_with_wine)], [hints([B, C])], Plan),
+    memberchk(pour(M, C), Plan).
+
+test(a_vessel_holding_the_liquid_is_not_relevant_when_a_relevant_one_does) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, filled_with_wine]),
+           o(bottle, 'WineBottle', [filled_with_wine])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter), held(bottle)], S),
+    maplist(kid, [cup, mug, bottle], [C, M, B]),
+    relevant_objects(S, [st(C, filled_with_wine)], [B, C], Ids), \+ memberchk(M, Ids).
+
+% The tomato slice the goal names fell and got dirty; the other slice of the
+% same tomato is clean: it serves the goal as well as the washed one would,
+% and the plan is shorter (no trip to the sink).
+test(a_dirty_slice_is_served_by_its_clean_twin) :-
+    scene([o(tomato_slice_1, 'TomatoSliced', [dirty]), o(tomato_slice_2, 'TomatoSliced', [clean]),
+           o(plate, 'Plate', [clean])],
+          [t(tomato_slice_1, on_top_of, floor), t(tomato_slice_2, on_top_of, counter), t(plate, on_top_of, table)], S),
+    maplist(kid, [tomato_slice_1, tomato_slice_2, plate, sink], [T1, T2, Pl, Sk]),
+    planned(S, [r(T1, on_top_of, Pl)], Plan),
+    memberchk(put_on(T2, Pl), Plan),
+    \+ memberchk(put_in(T1, Sk), Plan).
+
+test(a_dirty_slice_without_a_twin_is_washed) :-
+    scene([o(tomato_slice_1, 'TomatoSliced', [dirty]), o(plate, 'Plate', [clean])],
+          [t(tomato_slice_1, on_top_of, floor), t(plate, on_top_of, table)], S),
+    maplist(kid, [tomato_slice_1, plate, sink], [T1, Pl, Sk]),
+    planned(S, [r(T1, on_top_of, Pl)], Plan),
+    memberchk(put_in(T1, Sk), Plan),
+    last(Plan, put_on(T1, Pl)).
+
+% AI2-THOR's coffee machine takes a mug, not a cup: coffee for the cup is
+% brewed in the mug and poured into the cup.
+test(coffee_for_a_cup_is_brewed_in_a_mug_and_poured) :-
+    scene([o(cup, 'Cup', [clean, empty]), o(mug, 'Mug', [clean, empty])],
+          [t(cup, on_top_of, counter), t(mug, on_top_of, counter)], S),
+    maplist(kid, [cup, mug, cm], [C, M, Cm]),
+    planned(S, [st(C, filled_with_coffee)], [hints([C])], Plan),
+    before(put_in(M, Cm), pour(M, C), Plan),
+    \+ memberchk(put_in(C, Cm), Plan).
+
 test(a_foreign_object_is_taken_out_of_the_coffee_machine) :-
     scene([o(mug, 'Mug', [clean, empty]), o(apple, 'Apple', [clean])],
           [t(mug, on_top_of, counter), t(apple, inside, cm)], S),

@@ -107,6 +107,21 @@ test(the_shards_of_a_broken_mug_go_to_the_garbage_first) :-
     memberchk('DisposeOfBrokenObject', Strategies),
     before(put_in(M, Gc), pick_up(M2), Plan).
 
+% The mug broke; on the way to clear the shards the pick-up had no effect.
+% The recovery of that failure must still clear them: the shards are a
+% hazard until they are in the garbage, whatever failure is being recovered.
+test(shards_left_by_an_earlier_failure_are_still_cleared) :-
+    coffee_session(S, []), coffee_plan([N1, P1, N2|_]),
+    id(floor, Fl), id(mug, M), id(mug2, M2), id(garbage, Gc), id(cm, Cm), id(table, Tb),
+    P = [N1, P1, N2, navigate_to_obj(M), pick_up(M), navigate_to_obj(Gc), put_in(M, Gc),
+         navigate_to_obj(M2), pick_up(M2), navigate_to_obj(Cm), put_in(M2, Cm), toggle_on(Cm),
+         toggle_off(Cm), pick_up(M2), navigate_to_obj(Tb), put_on(M2, Tb)],
+    run_to(S, P, 5, [3-drop(Fl, [broken]), 5-no_effect], Fs, Rest),
+    classes(Fs, ['ActionExecutionFailure']),
+    recovered(S, Rest, Fs, Strategies, Plan),
+    memberchk('DisposeOfBrokenObject', Strategies),
+    before(put_in(M, Gc), put_on(M2, Tb), Plan).
+
 test(the_shards_go_to_the_garbage_also_when_the_spare_mug_is_shut_away) :-
     % the spare mug is in the closed fridge: the template alone does not run, the
     % repair opens the fridge, and the shards are still cleared first
@@ -158,11 +173,31 @@ test(an_action_without_effect_is_retried) :-
     memberchk('RetryFailedAction', Strategies),
     Plan = [toggle_on(Cm)|Rest].
 
+% The executor refused a pick-up the model held possible: the robot may not
+% stand where the model thinks, so it walks up to the mug again and retries.
 test(a_failed_pick_up_is_retried) :-
     coffee_session(S, []), coffee_plan(P), id(mug, M),
     run_to(S, P, 2, [2-reported_false], Fs, Rest),
     recovered(S, Rest, Fs, _, Plan),
-    Plan = [pick_up(M)|Rest].
+    Plan = [navigate_to_obj(M), pick_up(M)|Rest].
+
+% A navigation that silently went nowhere: the put into the coffee machine is
+% refused next.  Retrying the put where the robot stands would fail forever;
+% the recovery walks to the coffee machine first.
+test(a_refused_put_after_a_silent_navigation_walks_up_again) :-
+    coffee_session(S, []), coffee_plan(P), id(mug, M), id(cm, Cm),
+    run_to(S, P, 4, [4-reported_false], Fs, Rest),
+    classes(Fs, ['ActionExecutionFailure']),
+    recovered(S, Rest, Fs, _, Plan),
+    Plan = [navigate_to_obj(Cm), put_in(M, Cm)|_].
+
+% An action with no effect that the executor reported done (the world ignored
+% it): the robot is where it was, the retry needs no walk.
+test(an_unreported_no_effect_put_is_retried_in_place) :-
+    coffee_session(S, []), coffee_plan(P), id(mug, M), id(cm, Cm),
+    run_to(S, P, 4, [4-no_effect], Fs, Rest),
+    recovered(S, Rest, Fs, _, Plan),
+    Plan = [put_in(M, Cm)|_].
 
 test(a_perception_failure_recovers_with_a_valid_plan) :-
     % a mug seen as a cup: the wash plan (a cup fits the sink basin too)
@@ -281,6 +316,39 @@ test(a_missing_brewing_step_is_inserted) :-
     recovered(S, P, Fs, _, Plan),
     before(put_in(M, Cm), toggle_on(Cm), Plan),
     before(toggle_on(Cm), pick_up(M), Plan).
+
+% The slicing step is missing: the slice the plan then picks up is made by
+% inserting slice_obj of the loaf it comes from (the knife is already held).
+test(a_missing_slicing_step_is_inserted) :-
+    sandwich_goals(G), prep(S, [], G, []), sandwich_plan(P0), id(bread, Br),
+    subtract(P0, [slice_obj(Br)], P),
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    atom_concat(Br, '_slice_1', BS),
+    before(slice_obj(Br), pick_up(BS), Plan).
+
+% The same with a readable product name that does not say whose slice it is.
+test(a_missing_slicing_step_is_inserted_for_a_readable_product_name) :-
+    id(tomato, To), id(plate, Pl), id(bread, Br),
+    sandwich_plan(P0), sandwich_goals(G0), atom_concat(To, '_slice_1', TS0),
+    maplist(rename(TS0, tomatosliced_1), P0, P1), subtract(P1, [slice_obj(To)], P),
+    maplist(rename(TS0, tomatosliced_1), G0, G),
+    prep(S, [], G, []),
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(slice_obj(To), pick_up(tomatosliced_1), Plan),
+    memberchk(put_on(tomatosliced_1, Pl), Plan), memberchk(slice_obj(Br), Plan).
+
+% The put of the pan onto the burner is missing: the robot walks on with the
+% pan and cannot take the egg.  The pan goes onto the burner the plan walked
+% to and switches on (a counter would leave the egg uncooked).
+test(a_missing_put_goes_onto_the_receptacle_the_plan_works_with) :-
+    egg_goals(G), prep(S, [], G, [untriple(pan), t(pan, on_top_of, counter)]),
+    egg_plan([NF, OF, PE, CF|Rest]), maplist(id, [pan, burner], [Pa, Bu]),
+    P = [navigate_to_obj(Pa), pick_up(Pa), navigate_to_obj(Bu), NF, OF, PE, CF|Rest],
+    check_plan(S, P, Fs), classes(Fs, ['MissingStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(put_on(Pa, Bu), toggle_on(Bu), Plan).
 
 test(a_missing_open_step_is_inserted) :-
     egg_goals(G), prep(S, [], G, []), egg_plan([A, _Open|Rest]), id(fridge, Fr), id(egg, E),
