@@ -293,6 +293,7 @@ async def _healthz_round(pool: Pool, concurrency: int, per_worker: int,
 async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
                     client: str = "raw",
                     timeout: float = 120.0,  # noqa: ASYNC109 - per request, for the client
+                    server_pids: Sequence[int] = (),
                     ) -> dict[str, Any]:
     """One concurrency level: /healthz (warm-up, then measured), then the episodes.
 
@@ -352,11 +353,15 @@ async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
         await _healthz_round(pool, concurrency, per_worker, [])  # warm-up, connections
         health_wall = await _healthz_round(pool, concurrency, per_worker, health_ms)
         reporter = asyncio.ensure_future(progress.report())
+        server_cpu0 = process_tree_cpu_s(server_pids)
+        client_cpu0 = time.process_time()
         t0 = time.perf_counter()
         try:
             await asyncio.gather(*(worker(w) for w in range(concurrency)))
         finally:
             wall = time.perf_counter() - t0
+            client_cpu = time.process_time() - client_cpu0
+            server_cpu = process_tree_cpu_s(server_pids) - server_cpu0
             reporter.cancel()
     finally:
         await pool.aclose()
@@ -376,6 +381,11 @@ async def run_level(urls: Sequence[str], concurrency: int, total_steps: int, *,
         "healthz_p99_ms": _r(pct(health_ms, 99)),
         "healthz_per_s": round(len(health_ms) / health_wall, 1) if health_wall > 0 else None,
         "ratio_p50": _ratio(p50, pct(health_ms, 50)),
+        # CPU during the episodes (session creations included), per step answered
+        "server_cpu_ms_per_step": (_r(server_cpu * 1000 / len(step_ms), 3)
+                                   if server_pids and step_ms and server_cpu > 0 else None),
+        "client_cpu_ms_per_step": _r(client_cpu * 1000 / len(step_ms), 3) if step_ms else None,
+        "server_cores_used": _r(server_cpu / wall) if server_pids and wall > 0 else None,
     }
 
 
@@ -439,6 +449,38 @@ def kb_baseline(steps: int) -> dict[str, Any]:
 
 
 # ----------------------------------------------------------------------------- servers
+def process_tree_cpu_s(pids: Sequence[int]) -> float:
+    """CPU seconds (user + system) used so far by these processes and all their
+    descendants (a ``recover serve --workers N`` supervisor and its workers), from /proc.
+
+    Why: on a shared 2-core machine latency and steps/s move with the other jobs, while the
+    CPU a step costs is steadier, and it is what sizing needs (cores ÷ CPU per step bounds
+    the throughput). Linux only; elsewhere 0.0 (the columns then read n/a)."""
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    seen: set[int] = set()
+    todo = list(pids)
+    total = 0
+    while todo:
+        pid = todo.pop()
+        if pid in seen:
+            continue
+        seen.add(pid)
+        try:
+            tasks = os.listdir(f"/proc/{pid}/task")
+        except OSError:
+            continue
+        for tid in tasks:
+            try:
+                with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                    fields = f.read().rpartition(")")[2].split()
+                total += int(fields[11]) + int(fields[12])
+                with open(f"/proc/{pid}/task/{tid}/children") as f:
+                    todo.extend(int(c) for c in f.read().split())
+            except (OSError, ValueError, IndexError):
+                continue
+    return total / tick
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -962,7 +1004,7 @@ def print_table(rows: list[dict[str, Any]], base: dict[str, Any]) -> None:
     kb = base.get("kb_step_p50_ms")
     print(f"{'sessions':>8} {'steps':>6} {'errors':>6} {'p50 ms':>8} {'p99 ms':>8} "
           f"{'steps/s':>8} {'healthz p50':>11} {'p99':>7} {'req/s':>7} {'÷healthz':>8}"
-          f"{' ÷kb step':>9}")
+          f"{' ÷kb step':>9} {'srv CPU ms/step':>15} {'cores':>5} {'client CPU':>10}")
 
     def f(v: Any, spec: str) -> str:
         return "n/a" if v is None else format(v, spec)
@@ -973,7 +1015,10 @@ def print_table(rows: list[dict[str, Any]], base: dict[str, Any]) -> None:
               f"{f(r['steps_per_s'], '.1f'):>8} {f(r['healthz_p50_ms'], '.2f'):>11} "
               f"{f(r['healthz_p99_ms'], '.2f'):>7} {f(r['healthz_per_s'], '.1f'):>7} "
               f"{f(r['ratio_p50'], '.1f') + 'x':>8} "
-              f"{(f(r.get('kb_ratio_p50'), '.1f') + 'x') if kb else 'n/a':>9}")
+              f"{(f(r.get('kb_ratio_p50'), '.1f') + 'x') if kb else 'n/a':>9} "
+              f"{f(r.get('server_cpu_ms_per_step'), '.2f'):>15} "
+              f"{f(r.get('server_cores_used'), '.2f'):>5} "
+              f"{f(r.get('client_cpu_ms_per_step'), '.2f'):>10}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -1055,7 +1100,8 @@ def main(argv: list[str] | None = None) -> int:
             for c in args.levels:
                 _log(f"level: {c} concurrent sessions, {args.steps} steps …")
                 row = asyncio.run(run_level(urls, c, args.steps, client=args.client,
-                                            timeout=args.timeout))
+                                            timeout=args.timeout,
+                                            server_pids=[sv.proc.pid for sv in servers]))
                 row.update({"client": args.client, "replicas": len(urls),
                             "workers": args.workers or 1, "load_1m": _loadavg1()})
                 if base:

@@ -165,11 +165,22 @@ def _serve(args: argparse.Namespace) -> int:
     # here once, so that a bad one is one line, not a traceback from every worker.
     check_database(settings)
     os.environ[_SUPERVISOR_ENV] = str(os.getpid())
-    # uvicorn.run(..., workers=N) as it is, except for one socket option: uvicorn binds the
-    # listening socket itself with protocol 0, so asyncio does not switch Nagle off on the
-    # connections the workers accept (it checks for IPPROTO_TCP), and every small answer
-    # waits for the client's delayed ACK: ~40 ms a request. TCP_NODELAY on the listening
-    # socket is inherited by each accepted connection (Linux, BSD).
+    from recover_client import workers as supervisor
+
+    if supervisor.reuse_port_supported():
+        # Each worker listens on a socket of its own (SO_REUSEPORT): the kernel spreads the
+        # connections evenly, where one shared socket lets a busy worker take most of them.
+        try:
+            reserved, port = supervisor.reserve(args.host, args.port)
+        except OSError as exc:
+            raise CLIError(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}"
+                           ) from None
+        with reserved:
+            return supervisor.Supervisor(workers, args.host, port, options).run()
+    # No SO_REUSEPORT (Windows): uvicorn's supervisor and its one shared socket, with
+    # TCP_NODELAY on it, which accepted connections inherit: asyncio switches Nagle off
+    # only on sockets whose protocol is IPPROTO_TCP, and uvicorn binds with protocol 0,
+    # so every small answer would wait for the client's delayed ACK (~40 ms a request).
     from uvicorn.supervisors import Multiprocess
 
     config = uvicorn.Config("recover_client.cli:serve_app", factory=True, workers=workers,

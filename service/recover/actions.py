@@ -17,6 +17,7 @@ receives them as data (INTERNALS.md §5).
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from collections.abc import Iterable, Mapping
@@ -38,6 +39,15 @@ DEFAULT_MAX_ID_LEN = 256
 
 _CALL = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*\((.*)\)\s*$", re.DOTALL)
 _BARE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*$")
+#: C0 control characters and DEL: no business in an id or a name (they break logs and
+#: terminals). One regex search instead of a Python loop over the characters: validation
+#: runs on every string of every observation.
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def has_control_chars(value: str) -> bool:
+    """Whether ``value`` contains a C0 control character or DEL."""
+    return _CONTROL.search(value) is not None
 _STRING_UNSAFE = set(",()")
 
 
@@ -82,8 +92,7 @@ def _check_id(value: object, *, where: str, max_id_len: int) -> str:
             f"{where} is longer than {max_id_len} characters",
             details={"argument": where, "max_length": max_id_len, "length": len(value)},
         )
-    if any(ord(ch) < 0x20 or ord(ch) == 0x7F for ch in value):
-        # Control characters have no business in an object id and break logs and terminals.
+    if has_control_chars(value):
         raise ActionError(
             f"{where} contains control characters", details={"argument": where}
         )
@@ -216,9 +225,13 @@ def format_action(action: Action | Mapping[str, Any]) -> str:
     lossless one.
     """
     if isinstance(action, Mapping):
-        name, args = str(action.get("name")), [str(a) for a in action.get("args", [])]
-    else:
-        name, args = action.name, list(action.args)
+        return _text(str(action.get("name")), tuple(str(a) for a in action.get("args", [])))
+    return _text(action.name, action.args)
+
+
+@functools.lru_cache(maxsize=8192)
+def _text(name: str, args: tuple[str, ...]) -> str:
+    """The text of one action (cached: every answer renders the whole remaining plan)."""
     shown = [a if string_safe(a) else _json_quote(a) for a in args]
     return f"{name}({', '.join(shown)})"
 
@@ -227,9 +240,31 @@ def _json_quote(text: str) -> str:
     return json.dumps(text, ensure_ascii=False)
 
 
+def trusted_plan(values: Iterable[Any] | None) -> tuple[Action, ...]:
+    """A plan the service itself produced (the knowledge base's answer, a grounded and
+    checked recovery) as Actions: well-formed ``{"name", "args"}`` items are taken as they
+    are, without :func:`parse_action`'s checks of client input (every step converts the
+    whole remaining plan); anything else still goes through :func:`parse_action`."""
+    return tuple(trusted_action(a) for a in values or ())
+
+
+_ACTION_KEYS = frozenset({"name", "args", "text"})
+
+
+def trusted_action(value: Any, vocabulary: Vocabulary | None = None) -> Action:
+    """One action the service produced (see :func:`trusted_plan`)."""
+    if isinstance(value, Action):
+        return value
+    if isinstance(value, Mapping):
+        name, args = value.get("name"), value.get("args")
+        if (isinstance(name, str) and isinstance(args, list | tuple)
+                and all(isinstance(x, str) for x in args) and set(value) <= _ACTION_KEYS):
+            return Action(name, tuple(args))
+    return parse_action(value, max_id_len=10**6, vocabulary=vocabulary)
+
+
 def action_view(action: Action | Mapping[str, Any],
                 vocabulary: Vocabulary | None = None) -> dict[str, Any]:
     """What the API returns for an action: ``{"name", "args", "text"}``."""
-    act = action if isinstance(action, Action) else parse_action(
-        action, max_id_len=10**6, vocabulary=vocabulary)
+    act = trusted_action(action, vocabulary)
     return {"name": act.name, "args": list(act.args), "text": format_action(act)}

@@ -27,7 +27,7 @@ from typing import Any
 
 from . import resources
 from .actions import Action as ParsedAction
-from .actions import parse_action
+from .actions import trusted_plan
 from .bridge import PrologBridge
 
 __all__ = [
@@ -50,10 +50,6 @@ COMPILED_ONTOLOGY = resources.compiled_ontology()
 #: (or a parsed :class:`recover.actions.Action`).
 Action = Mapping[str, Any] | ParsedAction
 
-#: No length limit when reading the KB's own answers back (the ids were checked on input).
-_ANY_LEN = 10**6
-
-
 def _actions(plan: Iterable[Action]) -> list[dict[str, Any]]:
     out = []
     for a in plan:
@@ -62,10 +58,6 @@ def _actions(plan: Iterable[Action]) -> list[dict[str, Any]]:
         else:
             out.append({"name": str(a["name"]), "args": [str(x) for x in a["args"]]})
     return out
-
-
-def _plan(values: Any) -> tuple[ParsedAction, ...]:
-    return tuple(parse_action(a, max_id_len=_ANY_LEN) for a in values or ())
 
 
 # ------------------------------------------------------------------------ typed results
@@ -110,7 +102,7 @@ class RecoveryPlan:
         return cls(
             strategy=str(d["strategy"]) if d.get("strategy") is not None else None,
             instruction=str(d["instruction"]) if d.get("instruction") is not None else None,
-            plan=_plan(d.get("plan")),
+            plan=trusted_plan(d.get("plan")),
             validated=d.get("validated") is True,
             reason=str(d["reason"]) if d.get("reason") else None,
             strategies=tuple(str(s) for s in d.get("strategies") or ()),

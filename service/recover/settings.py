@@ -143,6 +143,12 @@ class Settings(BaseSettings):
                     "a restart). Past it the request gets 503 'replaying' with Retry-After; the "
                     "progress is kept and the next request continues.",
     )
+    step_fast_path: bool = Field(
+        default=True,
+        description="Answer ordinary POST …/steps and …/observations on a short path past "
+                    "FastAPI's router and dependency solver (the same answers and errors; "
+                    "docs/PERFORMANCE.md). false: every request through FastAPI's routes.",
+    )
     prolog_bridge: Literal["auto", "janus", "pyswip"] = Field(
         default="auto",
         description="janus-swi (SWI-Prolog >= 9.1.12) or pyswip; 'auto' picks what works.",

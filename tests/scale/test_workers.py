@@ -113,3 +113,83 @@ def test_two_workers_serve_one_session(tmp_path: Path) -> None:
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_alive(p) for p in pids), "a worker outlived its killed supervisor"
+
+
+# ------------------------------------------------- the supervisor (recover_client.workers)
+def _worker_of_new_connection(url: str) -> int:
+    """The pid of the worker that answers a request on a connection of its own."""
+    with httpx.Client(timeout=30) as c:  # a new client: a new connection, a new source port
+        r = c.get(url + "/healthz")
+    assert r.status_code == 200, r.text
+    return int(r.json()["worker"])
+
+
+def _wait_for_pids(serve: Serve, count: int, timeout: float = 60.0) -> set[int]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        alive = {p for p in _pids(serve.log) if _alive(p)}
+        if len(alive) >= count:
+            return alive
+        time.sleep(0.1)
+    raise AssertionError(f"fewer than {count} live workers:\n{serve.log.read_text()[-2000:]}")
+
+
+@pytest.mark.skipif(not hasattr(__import__("socket"), "SO_REUSEPORT"),
+                    reason="SO_REUSEPORT is what spreads the connections")
+def test_connections_are_spread_over_the_workers_and_a_dead_worker_is_replaced(
+        tmp_path: Path) -> None:
+    """Each worker listens on its own SO_REUSEPORT socket, so the kernel shares new
+    connections out between them (uvicorn's one shared socket let a busy worker take most);
+    a worker killed with SIGKILL is replaced and the server goes on; SIGTERM stops it all."""
+    from recover_client.workers import reuse_port_supported
+
+    assert reuse_port_supported()
+    serve = Serve(str(tmp_path / "sessions.db"), tmp_path, workers=2).start()
+    try:
+        pids = _wait_for_pids(serve, 2)
+        seen = [_worker_of_new_connection(serve.url) for _ in range(60)]
+        assert set(seen) == pids, (set(seen), pids)
+        # the kernel hashes each connection's addresses: 60 fair coin flips give each worker
+        # at least 12 with a probability of 1 - 4e-6
+        assert min(seen.count(p) for p in pids) >= 12, {p: seen.count(p) for p in pids}
+
+        victim = sorted(pids)[0]
+        os.kill(victim, 9)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            alive = {p for p in _pids(serve.log) if _alive(p)}
+            if len(alive) == 2 and victim not in alive:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError("the killed worker was not replaced:\n"
+                                 + serve.log.read_text()[-2000:])
+        assert "died (exit status -9): starting another" in serve.log.read_text()
+        answered = {_worker_of_new_connection(serve.url) for _ in range(30)}
+        assert victim not in answered and answered <= alive, (answered, alive)
+
+        assert serve.proc is not None
+        serve.proc.terminate()  # SIGTERM: the supervisor stops its workers and exits 0
+        assert serve.proc.wait(timeout=40) == 0, serve.log.read_text()[-2000:]
+        assert not any(_alive(p) for p in alive), "a worker outlived a SIGTERMed supervisor"
+    finally:
+        serve.stop()
+
+
+def test_a_port_in_use_is_one_line_and_no_worker_starts(tmp_path: Path) -> None:
+    import socket
+
+    with socket.socket() as taken:  # held by a process without SO_REUSEPORT
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        done = subprocess.run(
+            [sys.executable, "-m", "recover_client.cli", "serve", "--host", "127.0.0.1",
+             "--port", str(port), "--workers", "2"],
+            env=child_env(RECOVER_DB=str(tmp_path / "s.db")), capture_output=True, text=True,
+            timeout=60)
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"recover serve: cannot listen on 127.0.0.1:{port}"), lines
+    assert "Started server process" not in done.stdout + done.stderr

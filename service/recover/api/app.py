@@ -25,6 +25,7 @@ from fastapi.staticfiles import StaticFiles
 
 from recover.api import ui, vocabulary
 from recover.api.errors import install_error_handlers
+from recover.api.fast_steps import FastSteps
 from recover.api.metrics import Metrics
 from recover.api.middleware import BodySizeLimit, BodyTimeout, native_telemetry
 from recover.api.openapi_ux import tidy_openapi
@@ -168,6 +169,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.metrics = Metrics()
     app.state.service = None
     install_error_handlers(app)
+    app.add_middleware(FastSteps)  # innermost: ordinary steps past FastAPI's router
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.add_middleware(BodyTimeout, seconds=settings.body_timeout_s)  # outermost: times the upload
     for module in (sessions, steps, ontology, health):

@@ -517,4 +517,7 @@ class HealthOut(_Out):
     version: str
     knowledge_base: bool
     store: bool
+    worker: int = Field(
+        default=0, description="Process id of the worker that answered (`recover serve "
+                               "--workers N` runs N; each has its own Prolog).")
 

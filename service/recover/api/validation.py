@@ -14,7 +14,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from recover.actions import Action, ActionError, parse_action
+from recover.actions import Action, ActionError, has_control_chars, parse_action
 from recover.api.errors import InvalidInput, LimitExceeded, NotImplementedFeature, UnknownVocabulary
 from recover.settings import Settings
 from recover.vocabulary import GRIPPER, NONE, NOTHING, Vocabulary
@@ -92,7 +92,7 @@ class Checker:
             raise InvalidInput(
                 f"{where} is not valid Unicode (lone surrogate)", details={"field": where}
             ) from None
-        if max_len is None and any(ord(ch) < 0x20 or ord(ch) == 0x7F for ch in value):
+        if max_len is None and has_control_chars(value):
             raise InvalidInput(f"{where} contains control characters", details={"field": where})
         return value
 

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from recover.actions import Action, parse_action
+from recover.actions import Action, trusted_plan
 from recover.kb import RecoveryPlan
 
 __all__ = ["Usage", "Recovery", "SOURCES"]
@@ -54,10 +54,6 @@ def add_usage(a: Usage | None, b: Usage | None) -> Usage | None:
     return a + b
 
 
-def _plan(values: Any) -> tuple[Action, ...]:
-    return tuple(parse_action(a, max_id_len=10**6) for a in values or ())
-
-
 @dataclass(frozen=True)
 class Recovery:
     """The recovery of one step (or of a plan check), whoever made it.
@@ -88,7 +84,7 @@ class Recovery:
         source = result.source if result.source in SOURCES else "symbolic"
         return cls(
             strategy=result.strategy, instruction=result.instruction,
-            plan=_plan(result.plan), source=source, validated=bool(result.validated),
+            plan=trusted_plan(result.plan), source=source, validated=bool(result.validated),
             reason=result.reason or None,
             substitutions={str(k): str(v) for k, v in dict(result.substitutions or {}).items()},
             llm=Usage.of(result.llm or {}),

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 from typing import Any
 
 from fastapi import APIRouter, Request, Response
@@ -110,7 +111,7 @@ async def healthz(request: Request) -> Response:
             _bounded(state, "store", lambda: probe_store(service.store)))
     ok = kb_ok and store_ok
     body = schemas.HealthOut(status="ok" if ok else "degraded", version=version,
-                             knowledge_base=kb_ok, store=store_ok)
+                             knowledge_base=kb_ok, store=store_ok, worker=os.getpid())
     return JSONResponse(body.model_dump(), status_code=200 if ok else 503)
 
 
