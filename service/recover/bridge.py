@@ -27,7 +27,10 @@ Why this shape:
 * **Fair between sessions, short jobs first.** The next job is the one with the least
   *Prolog time used lately by its session* (a decayed sum, half-life
   ``FAIR_HALF_LIFE_S``) *weighted by a quarter, plus its own expected run time* (the
-  smoothed run time of its operation), first come first served among equals.
+  smoothed run time of its operation), *less an aging credit for the time it has
+  waited* (``FAIR_AGING``), first come first served among equals. The credit bounds how
+  long a job is passed over for slightly cheaper ones, so the tail latency under many
+  sessions stays near first-come-first-served's.
   Four clients flooding the engine with expensive requests — in one session or in a new session each time — therefore
   delay another session's cheap step by about the one job running, not by the
   backlog; the expensive jobs wait their turn, and past their latest start they are
@@ -273,19 +276,28 @@ class _Job:
     """One queued request: what to run, its answer, the latest instant it may start
     (``deadline``), and how long it may run (``limit``)."""
 
-    __slots__ = ("deadline", "fn", "future", "key", "limit", "op", "urgent")
+    __slots__ = ("deadline", "fn", "future", "key", "limit", "op", "queued", "urgent")
 
     def __init__(self, fn: Callable[[_Engine, float], Any], future: Future[Any],
                  deadline: float, limit: float, op: str = "job", key: str | None = None,
                  urgent: bool = False) -> None:
         self.fn, self.future, self.deadline, self.limit = fn, future, deadline, limit
         self.op, self.key, self.urgent = op, key if key is not None else op, urgent
+        self.queued = time.monotonic()
 
 
 #: Half-life (s) of the Prolog time a session is charged for when the worker picks the
 #: next job (see "Fair between sessions" in the module doc).
 FAIR_HALF_LIFE_S = 10.0
 FAIR_USAGE_WEIGHT = 0.25
+#: Aging: a waiting job's rank falls by this many seconds per second it has waited, so
+#: a job passed over for slightly cheaper ones (a session's fourth step behind fresh
+#: sessions' first ones) is overtaken for a bounded time only — 1 ms of rank per 50 ms
+#: of waiting. Without it, 100 busy sessions on one worker had a p99 step latency of 1-2 s
+#: where first-come-first-served had 240 ms (docs/PERFORMANCE.md). Small enough that an
+#: expensive job (0.5 s) would have to wait 25 s, past any latest start, to go before a
+#: cheap step: a flood still delays another session by about the job running.
+FAIR_AGING = 0.05
 
 
 class _Worker:
@@ -318,11 +330,13 @@ class _Worker:
 
     def _rank(self, job: _Job, now: float) -> float:
         """The fair pick's order: expected run time plus a quarter of the session's recent
-        usage (lower first). The expected run time dominates because a flood may come as a
-        new session per request (usage 0 each time); the usage term still sends a session
-        that keeps the engine busy behind the others doing the same operation."""
+        usage, less the aging credit of its wait (lower first). The expected run time
+        dominates because a flood may come as a new session per request (usage 0 each
+        time); the usage term still sends a session that keeps the engine busy behind the
+        others doing the same operation."""
         return (min(self.run_time.get(job.op, 0.0), job.limit)
-                + FAIR_USAGE_WEIGHT * self._usage(job.key, now))
+                + FAIR_USAGE_WEIGHT * self._usage(job.key, now)
+                - FAIR_AGING * (now - job.queued))
 
     def expected_wait(self, job: _Job | None = None) -> float:
         """Seconds ``job`` queued now would wait: what is left of the running job plus the

@@ -563,6 +563,39 @@ def test_the_worker_serves_the_session_that_used_least_prolog_time_first(
     assert order[0] == "quiet", order
 
 
+def test_a_job_passed_over_for_cheaper_ones_goes_first_once_it_has_waited(
+        app_client: TestClient) -> None:
+    """Aging (bridge.FAIR_AGING): a slightly dearer job (its session used 40 ms of Prolog
+    lately: 10 ms of rank) is passed over by fresh jobs only until its wait has earned
+    that back, not for as long as fresh ones keep coming (that was a p99 of 1-2 s at 100
+    sessions)."""
+    bridge = _bridge(app_client)
+    worker = bridge._worker
+    worker._charge("session:busy", 0.04)
+    wait_s = 0.01 * 1.5 / bridge_mod.FAIR_AGING  # 1.5 times the wait that earns 10 ms back
+    order: list[str] = []
+
+    def job(key: str, queued: float) -> Future[Any]:
+        fut: Future[Any] = Future()
+        j = bridge_mod._Job(lambda e, left, k=key: order.append(k), fut,
+                            time.monotonic() + 10, 10, key=f"session:{key}")
+        j.queued = queued
+        worker.submit(j, max_pending=None)
+        return fut
+
+    blocker = Blocker(bridge, seconds=10)
+    try:
+        now = time.monotonic()
+        futures = [job("busy", now - wait_s), job("fresh-1", now), job("fresh-2", now)]
+        # the same session charge, queued just now: the fresh ones go first, as before
+        futures += [job("busy", now)]
+    finally:
+        blocker.done()
+    for fut in futures:
+        fut.result(timeout=10)
+    assert order == ["busy", "fresh-1", "fresh-2", "busy"], order
+
+
 def _heavy_session(n: int = 150) -> dict[str, Any]:
     """A session whose plan check is expensive: 150 mugs, a 480-step plan into a closed
     cabinet (every step must be projected, then repaired)."""
