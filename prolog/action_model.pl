@@ -291,12 +291,17 @@ apply_action(pour(O, T), S0, S) :-
 % from about where it saw it, so what stood in front of X (or of what it
 % reaches at X) still does; what blocked anything else was seen from a
 % viewpoint it leaves, and is forgotten: the observation made where it goes
-% says what blocks there.  (S is the scene after the navigation.)
+% says what blocks there.  (S is the scene after the navigation.)  A block
+% the robot has run into — the object of the BlockedObjectFailure being
+% recovered from — is not a matter of viewpoint: walking off and back does
+% not clear it, so a recovery plan must move the blocker (recovery:recover/5
+% names those objects in the global `recovery_firm_blocking`).
 forget_blocking(S, S1) :-
     S = scene(Ob, R0, St, H, A),
     exclude(stale_blocking(S), R0, R),
     S1 = scene(Ob, R, St, H, A).
-stale_blocking(S, r(_, blocking, Y)) :- \+ reachable(S, Y).
+stale_blocking(S, r(_, blocking, Y)) :- \+ reachable(S, Y), \+ firm_blocking(Y).
+firm_blocking(Y) :- nb_current(recovery_firm_blocking, Ys), memberchk(Y, Ys).
 
 liquid_state(water, filled_with_water).
 liquid_state(coffee, filled_with_coffee).

@@ -56,6 +56,10 @@ validate_plan(S, Plan, Ctx, V) :-
 recover(S0, Plan, Ctx, Failures0, Recovery) :-
     doubt_location(S0, Failures0, S),
     standing_hazards(S, Failures0, Failures),
+    % a block run into stays when the robot walks off and back (action_model)
+    findall(O, ( member(failure('BlockedObjectFailure', I), Failures), is_dict(I),
+                 get_dict(obj, I, O) ), Blocked),
+    b_setval(recovery_firm_blocking, Blocked),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
     statistics(cputime, C0), PD is C0 + 0.2, b_setval(recovery_planner_deadline, PD),

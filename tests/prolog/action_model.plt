@@ -631,4 +631,14 @@ test(a_plan_walking_elsewhere_first_is_not_predicted_blocked, R = ok(_)) :-
     maplist(ids, [navigate_to_obj(pan), navigate_to_obj(tomato), pick_up(tomato)], Plan),
     project(S, Plan, ctx([], []), R).
 
+% A block the robot ran into (the object of the BlockedObjectFailure a
+% recovery is for) is not cleared by walking off and back: otherwise the
+% planner's cheapest repair is that walk, and it fails again and again.
+test(a_block_run_into_is_not_cleared_by_walking_off_and_back,
+     R = fail(3, pick_up(T), unmet(blocked(T, _)), _)) :-
+    scene([t(cup, blocking, tomato)], nothing, tomato, S),
+    am(tomato, T), b_setval(recovery_firm_blocking, [T]),
+    maplist(ids, [navigate_to_obj(pan), navigate_to_obj(tomato), pick_up(tomato)], Plan),
+    project(S, Plan, ctx([], []), R).
+
 :- end_tests(action_model).
