@@ -194,7 +194,7 @@ class _Engine:
             janus.consult(str(load_file))
         else:
             try:
-                from pyswip import Functor, Prolog, Variable
+                from pyswip import Functor, Prolog
                 from pyswip.core import PL_new_atom, PL_new_module
                 from pyswip.easy import Query
             except (ImportError, OSError) as exc:  # pragma: no cover - depends on the machine
@@ -204,7 +204,7 @@ class _Engine:
             # Any: pyswip declares Query.nextSolution/closeQuery as `f = staticmethod(f)` after
             # a self-less def, which mypy reads as an instance method missing its self.
             self._Query: Any
-            self._Functor, self._Variable, self._Query = Functor, Variable, Query
+            self._Functor, self._Query = Functor, Query
             Prolog._init_prolog_thread()
             self._module = PL_new_module(PL_new_atom(b"recover"))
             self._user = PL_new_module(PL_new_atom(b"user"))
@@ -212,7 +212,7 @@ class _Engine:
                 self._call_pyswip("asserta", 1, self._Functor("file_search_path", 2)(
                     "recover_ontology", str(ontology_dir)), module=self._user)
             self._call_pyswip("consult", 1, str(load_file), module=self._user)
-            self._api = Functor("api_call", 3)
+            self._direct = _DirectCall(b"recover", b"api_call")
 
     def shutdown(self) -> None:
         """Release this thread's Prolog engine, so the process exits without SWI's
@@ -226,21 +226,6 @@ class _Engine:
                 PL_cleanup(0)
             except (ImportError, AttributeError, OSError):  # pragma: no cover
                 pass
-
-    def _float(self, seconds: float) -> Any:
-        """``seconds`` as a Prolog float term: pyswip converts only ints, and rounding a
-        time limit of 0.3 s up to 1 s (or 1.4 s down to 1 s) would make limits lie."""
-        import ctypes
-
-        from pyswip.core import PL_new_term_ref, _lib
-        from pyswip.easy import Term
-
-        put = _lib.PL_put_float
-        put.argtypes = [ctypes.c_size_t, ctypes.c_double]
-        put.restype = ctypes.c_int
-        handle = PL_new_term_ref()
-        put(handle, max(0.001, float(seconds)))
-        return Term(handle)
 
     def _call_pyswip(self, name: str, arity: int, *args: Any, module: Any) -> None:
         goal = self._Functor(name, arity)(*args)
@@ -259,17 +244,71 @@ class _Engine:
             if not out or out.get("truth") is False:
                 raise PrologInternalError("api_call/3 failed")
             return str(out["Out"])
-        out_var = self._Variable()
-        q = self._Query(self._api(request_text, self._float(seconds), out_var), module=self._module)
+        out = self._direct(request_text.encode("ascii"), max(0.001, float(seconds)))
+        if out is None:
+            raise PrologInternalError("api_call/3 failed")
+        return out.decode("utf-8")
+
+
+class _DirectCall:
+    """``Module:Name(+Text, +Seconds, -Out)`` through SWI-Prolog's C interface, for pyswip.
+
+    Why not pyswip's ``Functor``/``Variable``/``Query``: they build each call out of Python
+    objects (a functor, a variable, a term per argument, a query object and its bookkeeping)
+    and re-convert the answer, ~0.1 ms a call, which at one call per step was about a tenth of
+    a worker's CPU (docs/PERFORMANCE.md). Here the predicate handle is looked up once, and a
+    call is a foreign frame with three term references, the request put as a string and the
+    limit as a float (client data stays data: it is a string term, never read as source),
+    ``PL_call_predicate`` (GIL released while Prolog runs), and the answer copied out as UTF-8
+    before the frame is discarded. Prolog's exceptions are caught (``api_call/3`` reports its
+    own as JSON; anything else is a failed call)."""
+
+    def __init__(self, module: bytes, name: bytes) -> None:
+        import ctypes
+
+        from pyswip.core import _lib
+
+        self._ctypes = ctypes
+        term, size, char_p = ctypes.c_size_t, ctypes.c_size_t, ctypes.c_char_p
+
+        def fn(fname: str, argtypes: list[Any], restype: Any) -> Any:
+            f = _lib[fname]  # a fresh function object: pyswip's own prototypes stay as they are
+            f.argtypes, f.restype = argtypes, restype
+            return f
+
+        self._open = fn("PL_open_foreign_frame", [], ctypes.c_size_t)
+        self._discard = fn("PL_discard_foreign_frame", [ctypes.c_size_t], None)
+        self._refs = fn("PL_new_term_refs", [ctypes.c_int], term)
+        self._put_string = fn("PL_put_string_nchars", [term, size, char_p], ctypes.c_int)
+        self._put_float = fn("PL_put_float", [term, ctypes.c_double], ctypes.c_int)
+        self._get_nchars = fn("PL_get_nchars", [term, ctypes.POINTER(size),
+                                                ctypes.POINTER(ctypes.c_void_p), ctypes.c_uint],
+                              ctypes.c_int)
+        self._call = fn("PL_call_predicate", [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
+                                              term], ctypes.c_int)
+        predicate = fn("PL_predicate", [char_p, ctypes.c_int, char_p], ctypes.c_void_p)
+        self._pred = predicate(name, 3, module)
+        if not self._pred:  # pragma: no cover - the knowledge base defines it
+            raise PrologInternalError(f"no predicate {name.decode()}/3 in {module.decode()}")
+        # PL_Q_NODEBUG | PL_Q_CATCH_EXCEPTION; CVT_ATOM | CVT_STRING | REP_UTF8
+        self._flags, self._cvt = 4 | 8, 0x1 | 0x2 | 0x100000
+
+    def __call__(self, text: bytes, seconds: float) -> bytes | None:
+        """The answer's bytes (UTF-8), or None when the call failed or raised."""
+        ctypes = self._ctypes
+        frame = self._open()
         try:
-            if not q.nextSolution():
-                raise PrologInternalError("api_call/3 failed")
-            value = out_var.value
+            t = self._refs(3)
+            if not (self._put_string(t, len(text), text) and self._put_float(t + 1, seconds)):
+                return None
+            if not self._call(None, self._flags, self._pred, t):
+                return None
+            length, chars = ctypes.c_size_t(), ctypes.c_void_p()
+            if not self._get_nchars(t + 2, ctypes.byref(length), ctypes.byref(chars), self._cvt):
+                return None
+            return ctypes.string_at(chars, length.value)
         finally:
-            q.closeQuery()
-        if isinstance(value, bytes):
-            return value.decode("latin-1")
-        return str(value)
+            self._discard(frame)
 
 
 class _Job:

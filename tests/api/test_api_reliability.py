@@ -210,30 +210,32 @@ def test_healthz_reports_a_stuck_or_stopped_worker(app_client: TestClient,
     assert sid_r.status_code == 503 and sid_r.json()["error"]["code"] == "kb_unavailable"
 
 
-def test_fractional_time_limits_reach_prolog_unrounded(app_client: TestClient) -> None:
-    """pyswip converts only ints: 0.3 s used to become 1 s (and 1.4 s 1 s)."""
+def test_fractional_time_limits_reach_prolog_unrounded(app_client: TestClient,
+                                                       tmp_path: Path) -> None:
+    """The limit reaches Prolog as a float through the C interface the bridge calls
+    (pyswip's own conversion handled only ints: 0.3 s used to become 1 s, 1.4 s 1 s), and
+    the text comes back: a predicate of the same shape as ``api_call/3`` spins under the
+    limit and answers how long it ran."""
     bridge = _bridge(app_client)
     if bridge.backend != "pyswip":
         pytest.skip("janus passes floats itself")
+    spin = tmp_path / "spin.pl"
+    spin.write_text(
+        "spin_limit(Text, S, Out) :- get_time(T0),\n"
+        "    catch(call_with_time_limit(S, (repeat, fail)), time_limit_exceeded, true),\n"
+        "    get_time(T1), D is T1 - T0, format(string(Out), '~s ~4f', [Text, D]).\n")
 
-    def run(engine: Any, left: float) -> float:
-        from pyswip import Functor, Variable
+    def run(engine: Any, left: float) -> str:
+        engine._call_pyswip("consult", 1, str(spin), module=engine._user)
+        answer = bridge_mod._DirectCall(b"user", b"spin_limit")(b"took", 0.3)
+        assert answer is not None
+        return answer.decode()
 
-        spin = Functor(",", 2)(Functor("between", 3)(1, 10**9, Variable()), Functor("fail", 0))
-        goal = Functor("call_with_time_limit", 2)(engine._float(0.3), spin)
-        q = engine._Query(goal, module=engine._user)
-        t0 = time.perf_counter()
-        try:
-            q.nextSolution()
-        except Exception:  # noqa: BLE001 - the query may fail once its time is up; only the time matters
-            pass
-        finally:
-            q.closeQuery()
-        return time.perf_counter() - t0
-
-    fut: Future[float] = Future()
+    fut: Future[str] = Future()
     bridge._worker.submit(bridge_mod._Job(run, fut, time.monotonic() + 10, 10), max_pending=None)
-    took = fut.result(timeout=10)
+    word, took_text = fut.result(timeout=10).split()
+    took = float(took_text)
+    assert word == "took"
     assert 0.25 < took < 0.8, f"a 0.3 s limit stopped the goal after {took:.2f}s"
 
 
