@@ -35,8 +35,9 @@ from typing import Any
 from pydantic import BaseModel, TypeAdapter, ValidationError
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
+from starlette.types import ASGIApp, Receive, Scope, Send
 
+from recover.api.middleware import replay_body
 from recover.api.schemas import ObservationStepIn, StepIn, VerdictOut
 
 __all__ = ["FastSteps"]
@@ -109,7 +110,7 @@ class FastSteps:
         model, method = _ROUTES[match.group(2)]
         ready = self._accept(scope, match.group(1), model, body)
         if ready is None:
-            await self.app(scope, _replay(body, receive), send)
+            await self.app(scope, replay_body(body, receive), send)
             return
         service, parsed = ready
         try:
@@ -159,20 +160,6 @@ class FastSteps:
         except (ValidationError, RecursionError):
             return None
         return service, parsed
-
-
-def _replay(body: bytes, receive: Receive) -> Receive:
-    """A ``receive`` that gives the buffered body once, then the client's messages."""
-    replayed = False
-
-    async def replay() -> Message:
-        nonlocal replayed
-        if not replayed:
-            replayed = True
-            return {"type": "http.request", "body": body, "more_body": False}
-        return await receive()
-
-    return replay
 
 
 def _handler(app: Any, exc: Exception) -> Any:
