@@ -85,7 +85,8 @@ def _same(a: Any, b: Any, *, sid_a: str = "", sid_b: str = "") -> None:
 
     def scrub(v: Any) -> Any:  # what differs between any two runs: clocks
         if isinstance(v, dict):
-            return {k: scrub(x) for k, x in v.items() if k not in ("latency_ms", "at", "at_iso")}
+            return {k: scrub(x) for k, x in v.items()
+                    if k not in ("latency_ms", "at", "at_iso", "created_at", "created_at_iso")}
         if isinstance(v, list):
             return [scrub(x) for x in v]
         return v
@@ -96,21 +97,26 @@ def _same(a: Any, b: Any, *, sid_a: str = "", sid_b: str = "") -> None:
     assert norm(a, sid_a) == norm(b, sid_b)
 
 
-def _sessions(pair: tuple[TestClient, TestClient]) -> tuple[str, str]:
+def _sessions(pair: tuple[TestClient, TestClient], answered: list[str] | None = None,
+              session: dict[str, Any] = SESSION) -> tuple[str, str]:
+    """A new session on each app: the same answer both ways, the short path's own on `on`
+    (the spy then forgets it, so that a test counts only what it posts afterwards)."""
     on, off = pair
-    ids = []
-    for c in (on, off):
-        r = c.post("/v1/sessions", json=SESSION, headers=AUTH)
-        assert r.status_code == 201, r.text
-        ids.append(r.json()["id"])
-    return ids[0], ids[1]
+    a = on.post("/v1/sessions", json=session, headers=AUTH)
+    b = off.post("/v1/sessions", json=session, headers=AUTH)
+    assert a.status_code == 201, a.text
+    _same(a, b, sid_a=a.json()["id"], sid_b=b.json()["id"])
+    if answered is not None:
+        assert answered == ["/v1/sessions"], answered
+        answered.clear()
+    return a.json()["id"], b.json()["id"]
 
 
 def test_an_episode_with_a_failure_gets_the_same_answers(pair, answered) -> None:  # type: ignore[no-untyped-def]
     """Steps, a deviating drop with its recovery, an observation, a retried seq and a
     wrong seq: the same answers both ways, and the short path answered the ordinary ones."""
     on, off = pair
-    sid_on, sid_off = _sessions(pair)
+    sid_on, sid_off = _sessions(pair, answered)
     held = _scene(None, "cup_1")
     bodies: list[tuple[str, dict[str, Any]]] = [
         ("steps", {"action": "navigate_to_obj(cup_1)", "action_success": True,
@@ -145,7 +151,7 @@ def test_an_episode_with_a_failure_gets_the_same_answers(pair, answered) -> None
 ])
 def test_unusual_requests_get_the_same_answer(pair, answered, case: str) -> None:  # type: ignore[no-untyped-def]
     on, off = pair
-    sid_on, sid_off = _sessions(pair)
+    sid_on, sid_off = _sessions(pair, answered)
     ok = {"action": "navigate_to_obj(cup_1)", "observation": _scene(["on_top_of", "diningtable_1"], None)}
     headers: dict[str, str] = {**AUTH, "content-type": "application/json"}
     raw: bytes = json.dumps(ok).encode()
@@ -201,4 +207,43 @@ def test_a_paper_episode_runs_the_same_through_the_client(tmp_path: Path, answer
         runs.append((steps, result.detected, result.recovered, result.completed))
     assert runs[0] == runs[1]
     assert runs[0][1] and runs[0][3]  # detected and completed
-    assert len(answered) == len(runs[0][0])  # the fast run's steps, all on the short path
+    # the fast run's session and steps, all on the short path
+    assert answered == ["/v1/sessions"] + [p for p in answered if p.endswith("/steps")]
+    assert len(answered) == 1 + len(runs[0][0])
+
+
+def test_a_plan_check_with_a_repair_gets_the_same_answer(pair, answered) -> None:  # type: ignore[no-untyped-def]
+    """Session creation on the short path: a plan missing its pick-up, checked and
+    repaired at creation, answers as FastAPI's route does (plan check, repaired plan,
+    next action)."""
+    broken = json.loads(json.dumps(SESSION))
+    broken["task"]["plan"].remove("pick_up(cup_1)")
+    sid_on, _ = _sessions(pair, answered, session=broken)
+    on, _ = pair
+    detail = on.get(f"/v1/sessions/{sid_on}", headers=AUTH).json()
+    assert detail["plan_check"]["failures"] and detail["plan_check"]["adopted"], detail
+    assert "pick_up(cup_1)" in [a["text"] for a in detail["plan"]], detail["plan"]
+
+
+@pytest.mark.parametrize("case", ["no key", "bad field", "not json", "unknown action",
+                                  "extra field"])
+def test_unusual_session_creations_get_the_same_answer(pair, answered, case: str) -> None:  # type: ignore[no-untyped-def]
+    on, off = pair
+    headers = {**AUTH, "content-type": "application/json"}
+    body: Any = json.loads(json.dumps(SESSION))
+    short = False
+    if case == "no key":
+        headers.pop("Authorization")
+    elif case == "bad field":
+        body["task"]["plan"] = "navigate_to_obj(cup_1)"
+    elif case == "unknown action":
+        body["task"]["plan"] = ["grab(cup_1)"]
+        short = True  # the model accepts it; the service's vocabulary check refuses it
+    elif case == "extra field":
+        body["colour"] = "red"
+    raw = b'{"task": ' if case == "not json" else json.dumps(body).encode()
+    a = on.post("/v1/sessions", content=raw, headers=headers)
+    b = off.post("/v1/sessions", content=raw, headers=headers)
+    assert a.status_code in (401, 422), a.text
+    _same(a, b)
+    assert bool(answered) == short, (case, a.status_code, a.text)

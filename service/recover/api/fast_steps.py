@@ -1,9 +1,10 @@
-"""The two hot routes, ``POST /v1/sessions/{id}/steps`` and ``…/observations``, on a short path.
+"""The hot routes, ``POST /v1/sessions/{id}/steps``, ``…/observations`` and
+``POST /v1/sessions``, on a short path.
 
-Why: a robot posts a step after every action, so these two routes carry nearly all the
-traffic, and FastAPI's per-request machinery (its router, the dependency solver, the
-body/response field wrappers) cost about as much CPU as the route's own Python work
-(docs/PERFORMANCE.md, "The short path for steps"). This module answers the *ordinary*
+Why: a robot posts a step after every action and starts a session for every task, so these
+routes carry nearly all the traffic, and FastAPI's per-request machinery (its router, the
+dependency solver, the body/response field wrappers) cost about as much CPU as the route's
+own Python work (docs/PERFORMANCE.md, "Round 4"). This module answers the *ordinary*
 request itself and hands every other one to the FastAPI route unchanged:
 
 * the short path takes a request only when nothing about it is unusual: the service is up,
@@ -13,7 +14,8 @@ request itself and hands every other one to the FastAPI route unchanged:
 * anything else — a validation error, a missing key, another content type, bad JSON, a
   ``root_path`` — goes on to FastAPI with the body replayed, so every such answer is the
   one FastAPI gives, byte for byte;
-* the answer is validated against the same response model (``VerdictOut``) and serialised
+* the answer is validated against the same response model (``VerdictOut``, ``SessionOut``)
+  and serialised
   by pydantic's core exactly as FastAPI does (``by_alias``, nothing excluded); exceptions of
   the session service propagate to the app's error handlers like the route's do.
 
@@ -38,7 +40,7 @@ from starlette.requests import Request
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from recover.api.middleware import replay_body
-from recover.api.schemas import ObservationStepIn, StepIn, VerdictOut
+from recover.api.schemas import ObservationStepIn, SessionIn, SessionOut, StepIn, VerdictOut
 
 __all__ = ["FastSteps"]
 
@@ -46,6 +48,7 @@ __all__ = ["FastSteps"]
 MAX_SESSION_ID = 200
 
 _VERDICT: TypeAdapter[VerdictOut] = TypeAdapter(VerdictOut)
+_SESSION: TypeAdapter[SessionOut] = TypeAdapter(SessionOut)
 
 
 def _is_json(content_type: bytes | None) -> bool:
@@ -70,11 +73,14 @@ def _offered_keys(headers: list[tuple[bytes, bytes]]) -> list[bytes]:
     return keys
 
 
-#: The two paths of the short path: the session id, and which route.
-_PATH = re.compile(r"^/v1/sessions/([^/]+)/(steps|observations)$")
-#: Route → (body model, session service method).
-_ROUTES: dict[str, tuple[type[BaseModel], str]] = {
-    "steps": (StepIn, "step"), "observations": (ObservationStepIn, "observe")}
+#: The paths of the short path: the session id (none when a session is created), and
+#: which route.
+_PATH = re.compile(r"^/v1/sessions(?:/([^/]+)/(steps|observations))?$")
+#: Route → (body model, session service method, response model's adapter, status).
+_ROUTES: dict[str | None, tuple[type[BaseModel], str, TypeAdapter[Any], int]] = {
+    "steps": (StepIn, "step", _VERDICT, 200),
+    "observations": (ObservationStepIn, "observe", _VERDICT, 200),
+    None: (SessionIn, "create", _SESSION, 201)}
 
 
 class FastSteps:
@@ -107,15 +113,17 @@ class FastSteps:
             if not message.get("more_body", False):
                 break
         body = b"".join(chunks)
-        model, method = _ROUTES[match.group(2)]
-        ready = self._accept(scope, match.group(1), model, body)
+        session_id, route = match.group(1), match.group(2)
+        model, method, out, status = _ROUTES[route]
+        ready = self._accept(scope, session_id or "", model, body)
         if ready is None:
             await self.app(scope, replay_body(body, receive), send)
             return
         service, parsed = ready
+        args = (parsed,) if session_id is None else (session_id, parsed)
         try:
-            result = await run_in_threadpool(getattr(service, method), match.group(1), parsed)
-            content = _VERDICT.dump_json(_VERDICT.validate_python(result), by_alias=True)
+            result = await run_in_threadpool(getattr(service, method), *args)
+            content = out.dump_json(out.validate_python(result), by_alias=True)
         except Exception as exc:
             handler = _handler(scope.get("app"), exc)
             if handler is None:
@@ -123,7 +131,7 @@ class FastSteps:
             response = await handler(Request(scope), exc)
             await response(scope, receive, send)
             return
-        await send({"type": "http.response.start", "status": 200, "headers": [
+        await send({"type": "http.response.start", "status": status, "headers": [
             (b"content-length", str(len(content)).encode()),
             (b"content-type", b"application/json")]})
         await send({"type": "http.response.body", "body": content})
