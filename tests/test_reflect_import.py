@@ -138,6 +138,19 @@ def test_success_sentences_parse():
     assert parse_success("the robot should feel proud", ids) is None
 
 
+def test_the_sink_of_a_success_sentence_is_the_basin_the_plan_puts_things_in():
+    """REFLECT's "Sink" is the basin (``put_in Pot Sink``): "the pot is inside the sink" must name
+    the plan's basin, not a ``sink_1`` no scene has (a correct plan then looked like a missing step)."""
+    ids = {"Pot": "pot_1", "SinkBasin": "sinkbasin_1"}
+    assert parse_success("the pot is inside the sink.", ids) == {
+        "states": {}, "triples": [["pot_1", "inside", "sinkbasin_1"]]}
+    ep = convert({"name": "pot in sink", "actions": ["(navigate_to_obj, Pot)", "(pick_up, Pot)",
+                                                     "(navigate_to_obj, Sink)", "(put_in, Pot, Sink)"],
+                  "success_condition": "the pot is inside the sink."}, ids="thor")
+    basin = next(o["id"] for o in ep.task["scene"]["objects"] if o["type"] == "SinkBasin")
+    assert ep.task["success"]["triples"][0][2] == basin
+
+
 def test_unreadable_success_falls_back_on_the_plans_effects():
     ep = convert({"name": "stash mug", "scene": "FloorPlan1", "actions": [
         "(navigate_to_obj, Mug)", "(pick_up, Mug)", "(navigate_to_obj, Cabinet-2)", "(open_obj, Cabinet-2)",

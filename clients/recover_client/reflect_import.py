@@ -398,7 +398,11 @@ def _class_phrases(extra: Sequence[str] = ()) -> list[tuple[str, str]]:
         if t.endswith("Cracked"):
             out.append((f"cracked {_words(t.removesuffix('Cracked'))}", t))  # REFLECT: "cracked egg"
     out += [("sink", "SinkBasin"), ("stove", "StoveBurner"), ("counter", "CounterTop"), ("tv", "Television")]
-    return sorted(set(out), key=lambda p: -len(p[0]))
+    # REFLECT's "Sink" is the basin things go in (``_ALIASES``): "inside the sink" must name the
+    # basin the plan's put_in uses, never the sink's rim, whichever order the set iterates in.
+    aliased = {w for w, _ in out if w in {a.lower() for a in _ALIASES}}
+    out = [(w, t) for w, t in out if not (w in aliased and t in _ALIASES)]
+    return sorted(set(out), key=lambda p: (-len(p[0]), p[0], p[1]))
 
 
 _STATE_WORDS = {"clean": "clean", "dirty": "dirty", "sliced": "sliced", "cooked": "cooked", "toasted": "cooked",
