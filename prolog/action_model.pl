@@ -21,6 +21,8 @@ object-id atoms; action_term/3 builds them from a whitelisted name only.
             quality_violation/4,    % +Action, +Scene, +Humans, -Violation
             purpose_violation/5,    % +Action, +Scene0, +Scene1, +Goals, -Violation
             plan_scene/4,           % +Scene0, +Plan, +Ctx, -Scene
+            with_unseen_named/4,    % +Scene0, +Plan, +Ctx, -Scene
+            id_class/2,             % +Id, -Class
             servable_goals/4,       % +Goals, +Humans, +Scene, -Servable
             goal_id/2,              % +Goal, -Id
             heated_items/3,         % +Scene, +HeatSource, -Items
@@ -36,11 +38,11 @@ object-id atoms; action_term/3 builds them from a whitelisted name only.
             add_navigation/4,       % +Scene, +Plan, +Ctx, -Plan2
             reach_target/2          % +Action, -Id
           ]).
-:- use_module(library(lists), [member/2, append/3, nth1/3, subtract/3]).
+:- use_module(library(lists), [member/2, append/3, nth1/3, subtract/3, reverse/2]).
 :- use_module(library(apply), [maplist/2, maplist/3, foldl/4, include/3, exclude/3]).
 :- use_module(ontology, [class_property/2, subclass_of/2, forbidden_by/2,
                          human_class_kind/2, slices_into/2, cracks_into/2, class_material/2,
-                         can_be_placed_in/2]).
+                         can_be_placed_in/2, is_class/1]).
 :- use_module(scene_state).
 :- use_module(products, [make_products/5, with_pending_products/3]).
 
@@ -123,7 +125,8 @@ unmet_(crack_obj(O), S, not_holding(O)) :- \+ held(S, O).
 unmet_(crack_obj(O), S, not_crackable(O)) :- \+ obj_prop(S, O, 'Crackable').
 unmet_(crack_obj(O), S, already_broken(O)) :- has_state(S, O, broken).
 unmet_(pour(O, _), S, not_holding(O)) :- \+ held(S, O).
-unmet_(pour(O, _), S, nothing_to_pour(O)) :- \+ is_filled(S, O).
+unmet_(pour(O, _), S, nothing_to_pour(O)) :-
+    \+ is_filled(S, O), \+ has_state(S, O, unseen).   % what an unseen bottle holds is not known
 
 % put_in and put_on are one action, as AI2-THOR's PutObject: both are accepted
 % wherever the receptacle takes the object (OntoThor's compatible receptacles);
@@ -271,7 +274,11 @@ apply_action(slice_obj(O), S0, S) :-
     obj_class(S0, O, C), slices_into(C, SC),
     ( support(S0, O, R), rel(S0, O, P, R), memberchk(P, [inside, on_top_of]) -> true ; R = none ),
     make_products(S1, O, SC, 8, Made-S2),       % the slices the plan named, else two
-    foldl(place_slice(P, R), Made, S2, S).
+    foldl(place_slice(P, R), Made, S2, S3),
+    (   has_state(S0, O, unseen)                % slices of what is not seen yet lie
+    ->  foldl(mark_unseen, Made, S3, S)         % where it lies: not known either
+    ;   S = S3
+    ).
 apply_action(crack_obj(O), S0, S) :-             % REFLECT: the cracked egg stays held
     obj_class(S0, O, C), cracks_into(C, CC),
     remove_object(S0, O, S1),
@@ -451,6 +458,70 @@ plan_scene(S0, Plan, ctx(_, Goals), S) :-
     findall(O, ( member(G, Goals), goal_id(G, O) ), Ids1),
     append(Ids0, Ids1, Ids),
     with_pending_products(S0, Ids, S).
+
+%! with_unseen_named(+Scene0, +Plan, +Ctx, -Scene) is det.
+%  Scene0 with each object the Plan or the goals name that no observation has
+%  shown (a robot that reports only what is in view has not looked everywhere:
+%  the egg behind the fridge door, the pot on the far counter) and whose id
+%  spells its class (id_class/2), as an object of that class in state `unseen`:
+%  no place, no other state, reachable wherever the robot is (scene_state's
+%  reachable/2).  The plan is not judged on what is not known; a PerceptionFailure
+%  waits for the step that would have shown the object (failure_rules).  Ids
+%  that spell no class stay unknown, and products are products.pl's.
+with_unseen_named(S0, Plan, ctx(_, Goals), S) :-
+    findall(O, ( member(A, Plan), action_objects(A, Os), member(O, Os) ), Ids0),
+    findall(O, ( member(G, Goals), goal_id(G, O) ), Ids1),
+    append(Ids0, Ids1, Ids2), sort(Ids2, Ids),
+    foldl(assume_unseen, Ids, S0, S).
+
+assume_unseen(Id, S0, S) :-
+    (   atom(Id), \+ obj_class(S0, Id, _),
+        \+ memberchk(Id, [nothing, robot_gripper, none]),
+        id_class(Id, C)
+    ->  add_object(S0, Id, C, S1),
+        set_states(S1, Id, [], [unseen], S)
+    ;   S = S0
+    ).
+
+mark_unseen(Id, S0, S) :- set_states(S0, Id, [], [unseen], S).
+
+%! id_class(+Id, -Class) is semidet.
+%  The object class an id spells: AI2-THOR's `Type|x|y|z` (a part's or a
+%  product's own type last: `Sink|..|SinkBasin`, `Bread|..|BreadSliced_1`) or a
+%  readable `type_N` (`stoveburner_2`, `counter_top_1`), matched on the class
+%  name without case, underscores or digits.  Only physical object classes, and
+%  never a product class (a slice the plan names and no step makes is a
+%  planning failure, products.pl), nor an id with words that spell no class
+%  (`Bread|..|x_slice_1`, `CoffeeMachine|ghost`).
+id_class(Id, C) :-
+    atom(Id),
+    (   sub_atom(Id, _, _, _, '|')
+    ->  atomic_list_concat([First|Rest], '|', Id),
+        reverse(Rest, Rev),
+        (   Rev = [Last|_], \+ id_key(Last, '')
+        ->  class_for_word(Last, C)        % a part or product: its own type, or none
+        ;   class_for_word(First, C)
+        )
+    ;   class_for_word(Id, C)
+    ),
+    \+ slices_into(_, C), \+ cracks_into(_, C).  % a product no step makes is products.pl's
+
+class_for_word(W, C) :-
+    id_key(W, K), K \== '',
+    class_key(K, C), !.
+
+id_key(W, K) :-
+    downcase_atom(W, L), atom_codes(L, Cs0),
+    exclude(key_skipped, Cs0, Cs),
+    atom_codes(K, Cs).
+
+key_skipped(X) :- code_type(X, digit), !.
+key_skipped(X) :- memberchk(X, `_- +.`).
+
+:- table class_key/2.
+class_key(K, C) :-
+    is_class(C), atom(C), subclass_of(C, 'PhysicalObject'),
+    downcase_atom(C, K).
 
 project_([], _, S, ctx(Humans, Goals0), Result) :- !,
     servable_goals(Goals0, Humans, S, Goals),

@@ -37,6 +37,7 @@ with the session's history.  Each failure is
 :- use_module(scene_state).
 :- use_module(action_model).
 :- use_module(recovery, [planning_repair/6]).
+:- use_module(products, [product_name/4]).
 :- use_module(world).
 :- use_module(words, [unmet_text/2, goal_text/2, action_text/2, missing_text/2]).
 
@@ -68,7 +69,8 @@ detect_action_event(S, E, Plan, Failures, Post) :-
     findall(F, event_failure(Ev, F), Fs0),
     most_specific(Fs0, EventFs),
     session_ctx(S, Ctx),
-    plan_scene(Post0, Plan, Ctx, Post),        % with the products the plan names
+    plan_scene(Post0, Plan, Ctx, Post1),       % with the products the plan names
+    with_unseen_named(Post1, Plan, Ctx, Post), % and what it names that is not seen yet
     (   EventFs \== []
     ->  Failures = EventFs
     ;   detect_projection(S, Post, Plan, Failures)
@@ -80,7 +82,8 @@ detect_action_event(S, E, Plan, Failures, Post) :-
 detect_observation(S, E, Plan, Failures, Post) :-
     event_scene(S, E, Post0),
     session_ctx(S, Ctx),
-    plan_scene(Post0, Plan, Ctx, Post),
+    plan_scene(Post0, Plan, Ctx, Post1),
+    with_unseen_named(Post1, Plan, Ctx, Post),
     (   previous_observation(S, E, PreE)
     ->  event_scene(S, PreE, Pre),
         Ev = ev(E, observe, PreE, Pre, E, Post0, unknown, none),
@@ -224,6 +227,19 @@ event_failure(ev(E, _, PreE, Pre, PostE, Post, _, Snd), failure('MetalInMicrowav
     append([[_{event:PostE, state:[M, toggled_on]}, _{event:PostE, triple:[X, inside, M]},
              _{object:X, class:XC, material:'Metal'}, _{event:PreE, state:[M, not_running_with_metal]}], SndEv], Ev).
 
+%  PerceptionFailure (not found).  The robot went to O, which no observation
+%  has ever shown (a robot that reports only what is in view could not see it
+%  before), and does not see it there either: this is the step at which a
+%  missing or misnamed object becomes known.  A product not made yet is no
+%  such object.
+event_failure(ev(E, navigate_to_obj(O), PreE, Pre, PostE, Post, _, _),
+              failure('PerceptionFailure', Expl, Ev, _{obj:O, action:navigate_to_obj(O)})) :-
+    Pre \== none,
+    \+ obj_class(Post, O, _), \+ obj_class(Pre, O, _),
+    \+ product_name(Post, O, _, _),
+    format(string(Expl), "The robot went to ~w but does not perceive it there, and no observation has shown it: ~w is not in the scene (or is not what the plan calls it).", [O, O]),
+    Ev = [_{event:E, action:navigate_to_obj(O)}, _{event:PostE, not_perceived:O}, _{event:PreE, not_perceived:O}].
+
 %  PerceptionFailure.  The same object id is perceived with another class
 %  than in the observation before: one of the two perceptions is wrong.
 event_failure(ev(_, _, PreE, Pre, PostE, Post, _, _), failure('PerceptionFailure', Expl, Ev, _{obj:O})) :-
@@ -277,13 +293,19 @@ sound_evidence(E, Snd, [_{event:E, sound:Snd}]).
 
 %! detect_projection(+S, +Scene, +Plan, -Failures) is det.
 %  Project the remaining Plan from Scene; report the first failure it runs into.
-detect_projection(S, Scene, Plan, Failures) :-
+detect_projection(S, Scene0, Plan, Failures) :-
     session_ctx(S, Ctx),
+    with_unseen_named(Scene0, Plan, Ctx, Scene),
     project(Scene, Plan, Ctx, R),
     classify_projection(Scene, Plan, Ctx, R, Failures).
 
 %! classify_projection(+Scene, +Plan, +Ctx, +Result, -Failures) is det.
 classify_projection(_, _, _, ok(_), []) :- !.
+classify_projection(_, _, _, goal_unmet(_, SN), []) :-
+    % an object the plan works with has not been seen yet: what it holds, and
+    % so what the plan makes of it (the pot the faucet fills, the wine the
+    % bottle pours), is not known; the steps that show it are judged then
+    has_state(SN, _, unseen), !.
 classify_projection(_, _, _, unsafe(Hz, _), Fs) :- !,
     findall(failure(C, Expl, [_{object:O, state:toggled_on, at:end_of_plan}], _{obj:O}),
             ( member(hazard(C, O), Hz),

@@ -98,6 +98,8 @@ support(Scene, Id, R) :-
 %  receptacle (unless that is the floor), or the scene relates Id and X by `near`,
 %  or Id is the faucet of the sink X when no `near` says otherwise.
 reachable(Scene, Id) :- held(Scene, Id), !.
+reachable(Scene, Id) :- unseen(Scene, Id), !.
+reachable(Scene, _) :- robot_at(Scene, X), X \== none, unseen(Scene, X), !.
 reachable(Scene, Id) :-
     robot_at(Scene, X), X \== none,
     (   Id == X
@@ -114,6 +116,12 @@ reachable(Scene, Id) :-
     ;   fixture_of(Scene, Id, X)
     ->  true
     ).
+
+% An object the plan names that no observation has shown yet (state `unseen`,
+% action_model:with_unseen_named/4) is somewhere the robot has not looked: where
+% it stands, and so what the robot reaches from it, is not known, and the plan
+% is not judged on it.  What the robot finds when it gets there is.
+unseen(Scene, Id) :- atom(Id), has_state(Scene, Id, unseen).
 
 % A faucet is worked from its sink (and a stove knob from its burner): the
 % robot at a sink reaches its faucet unless the scene graph puts the faucet
@@ -240,6 +248,7 @@ scene_to_dict(Scene, _{objects:Os, triples:Ts, held:H, at:A}) :-
     Scene = scene(Objs, Rels, _, H, A),
     findall(_{id:Id, class:C, states:Ss},
             ( member(Id-C, Objs), \+ has_state(Scene, Id, unmade),   % not made yet
+              \+ has_state(Scene, Id, unseen),                        % not seen yet
               findall(S, has_state(Scene, Id, S), Ss) ), Os),
     findall([S,P,O], member(r(S,P,O), Rels), Ts0),
     ( H == nothing -> G = [nothing, inside, robot_gripper] ; G = [H, inside, robot_gripper] ),

@@ -795,4 +795,57 @@ test(a_verdict_does_not_depend_on_the_length_of_the_history) :-
     run_to(S2, P, 3, [3-drop(Fl, [])], [failure(C2, X2, _, I2)], _),
     C1 == C2, X1 == X2, I1 =@= I2.
 
+
+		 /*******************************
+		 *  PARTIAL FIRST OBSERVATIONS  *
+		 *******************************/
+
+% A robot that reports only what is in view starts by seeing the counter in
+% front of it: the mug, the fridge and the stove burner the plan names are
+% out of view.  Their ids spell their classes; the plan is not judged on them.
+partial_start(S, Mu, Fr, Ct, Sb) :-
+    Mu = 'Mug|+01.93|+00.95|+02.65', Fr = 'Fridge|-02.10|+00.00|+01.07',
+    Ct = 'CounterTop|+00.40|+00.95|-01.00', Sb = stoveburner_2,
+    obs([o(Ct, 'CounterTop', [])], [], O0),
+    start(S, [], [r(Mu, inside, Fr), st(Fr, closed)], O0).
+
+test(a_plan_on_objects_out_of_view_raises_nothing_at_the_plan_check, Fs == []) :-
+    partial_start(S, Mu, Fr, Ct, Sb),
+    check_plan(S, [navigate_to_obj(Sb), navigate_to_obj(Mu), pick_up(Mu), navigate_to_obj(Fr),
+                   open_obj(Fr), put_in(Mu, Fr), close_obj(Fr), navigate_to_obj(Ct)], Fs).
+
+test(an_unseen_object_is_no_failure_of_the_step_before_it, Fs == []) :-
+    partial_start(S, Mu, Fr, Ct, _),
+    obs([o(Ct, 'CounterTop', [])], [], O1),
+    act(S, navigate_to_obj(Ct), O1, [navigate_to_obj(Mu), pick_up(Mu), navigate_to_obj(Fr),
+                                     open_obj(Fr), put_in(Mu, Fr), close_obj(Fr)], Fs).
+
+test(an_object_not_seen_where_the_robot_went_is_a_perception_failure) :-
+    partial_start(S, Mu, Fr, Ct, _),
+    obs([o(Ct, 'CounterTop', [])], [], O1),
+    act(S, navigate_to_obj(Mu), O1, [pick_up(Mu), navigate_to_obj(Fr), open_obj(Fr),
+                                     put_in(Mu, Fr), close_obj(Fr)], Fs),
+    only('PerceptionFailure', Fs, Expl, _, Info),
+    mentions(Expl, Mu), Info.obj == Mu.
+
+test(an_object_seen_where_the_robot_went_is_judged_as_seen) :-
+    partial_start(S, Mu, Fr, Ct, _),
+    obs([o(Mu, 'Mug', [clean, empty]), o(Ct, 'CounterTop', [])], [t(Mu, on_top_of, Ct)], O1),
+    act(S, navigate_to_obj(Mu), O1, [pick_up(Mu), navigate_to_obj(Fr), open_obj(Fr),
+                                     put_in(Mu, Fr), close_obj(Fr)], Fs),
+    Fs == [].
+
+test(an_id_that_spells_no_class_is_still_not_perceived) :-
+    partial_start(S, _, _, _, _),
+    check_plan(S, [navigate_to_obj('Thing|ghost'), pick_up('Thing|ghost')], Fs),
+    only('PerceptionFailure', Fs, _, _, _).
+
+test(the_class_an_id_spells) :-
+    action_model:id_class('Sink|-01.90|+00.97|-01.50|SinkBasin', 'SinkBasin'),
+    action_model:id_class(stoveburner_4, 'StoveBurner'),
+    action_model:id_class('CounterTop-2', 'CounterTop'),
+    \+ action_model:id_class('Bread|+00.30|+00.98|-00.60_slice_1', _),
+    \+ action_model:id_class(tomatosliced_1, _),
+    \+ action_model:id_class(x1, _).
+
 :- end_tests(failure_rules).
