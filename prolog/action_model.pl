@@ -96,7 +96,11 @@ unmet_precondition(A, S, not_reachable(T)) :-
 unmet_precondition(A, S, enclosed(T, R)) :-      % pouring into a cup shut in a cabinet
     reach_target(A, T), A \= pick_up(_), \+ held(S, T),
     enclosing_closed(S, T, R), !.
-unmet_precondition(A, S, U) :- unmet_(A, S, U), !.
+unmet_precondition(A, S, U) :- unmet_(A, S, U), \+ unknowable(U, S), !.
+
+% What an object no observation has shown holds is not known: an unseen
+% bottle is not judged empty (with_unseen_named/4).
+unknowable(nothing_to_pour(O), S) :- has_state(S, O, unseen).
 
 unmet_(pick_up(O), S, already_held(O)) :- held(S, O).
 unmet_(pick_up(_), S, hand_full(H)) :- held(S, H), H \== nothing.
@@ -125,8 +129,7 @@ unmet_(crack_obj(O), S, not_holding(O)) :- \+ held(S, O).
 unmet_(crack_obj(O), S, not_crackable(O)) :- \+ obj_prop(S, O, 'Crackable').
 unmet_(crack_obj(O), S, already_broken(O)) :- has_state(S, O, broken).
 unmet_(pour(O, _), S, not_holding(O)) :- \+ held(S, O).
-unmet_(pour(O, _), S, nothing_to_pour(O)) :-
-    \+ is_filled(S, O), \+ has_state(S, O, unseen).   % what an unseen bottle holds is not known
+unmet_(pour(O, _), S, nothing_to_pour(O)) :- \+ is_filled(S, O).
 
 % put_in and put_on are one action, as AI2-THOR's PutObject: both are accepted
 % wherever the receptacle takes the object (OntoThor's compatible receptacles);

@@ -840,6 +840,14 @@ test(an_id_that_spells_no_class_is_still_not_perceived) :-
     check_plan(S, [navigate_to_obj('Thing|ghost'), pick_up('Thing|ghost')], Fs),
     only('PerceptionFailure', Fs, _, _, _).
 
+test(what_an_unseen_mug_holds_is_not_judged, Fs == []) :-
+    % the mug out of view may well be full: neither the pour nor the
+    % cup it fills is a failure before the robot has seen it
+    Wb = 'Mug|-02.60|+01.06|+01.00', Cu = 'Cup|+01.65|+00.96|+02.70',
+    obs([o('CounterTop|+00.40|+00.95|-01.00', 'CounterTop', [])], [], O0),
+    start(S, [], [st(Cu, filled_with_coffee)], O0),
+    check_plan(S, [navigate_to_obj(Wb), pick_up(Wb), navigate_to_obj(Cu), pour(Wb, Cu)], Fs).
+
 test(the_class_an_id_spells) :-
     action_model:id_class('Sink|-01.90|+00.97|-01.50|SinkBasin', 'SinkBasin'),
     action_model:id_class(stoveburner_4, 'StoveBurner'),
