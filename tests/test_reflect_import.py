@@ -109,6 +109,21 @@ def test_wrong_perception_takes_the_pan_for_the_pot(episodes):
     assert not k.check_success(ep.task["success"])
 
 
+def test_the_object_taken_for_another_stands_beside_it_not_inside_it():
+    """REFLECT's wrong_perception swaps two objects the robot could confuse; the wrong one lies
+    next to the right one. Put into the pot (or the mug) it made a correct plan look like an
+    occupied container before the first step (OccupiedContainerFailure at the plan check)."""
+    for correct, wrong in (("Pot", "Pan"), ("Mug", "Cup")):
+        ep = convert({"name": "fill", "actions": [f"(navigate_to_obj, {correct})", f"(pick_up, {correct})",
+                                                  "(navigate_to_obj, Sink)", f"(put_in, {correct}, Sink)"],
+                      "success_condition": f"the {correct.lower()} is inside the sink.",
+                      "chosen_failure": "wrong_perception",
+                      "failure_injection_params": {"correct_obj_type": correct, "wrong_obj_type": wrong}})
+        objs = {o["id"]: o for o in ep.task["scene"]["objects"]}
+        c, w = f"{correct.lower()}_1", f"{wrong.lower()}_1"
+        assert objs[w]["parent"] == objs[c]["parent"] and objs[w]["parent"] != c, (correct, objs[w])
+
+
 def test_an_ambiguous_plan_and_an_authored_or_specified_missing_step(episodes):
     amb = episodes["Task 7"]
     assert amb.record["failure"] == "WrongStepFailure"

@@ -786,7 +786,9 @@ def convert(entry: Mapping[str, Any], *, key: str | None = None, seed: int = 0, 
     elif failure in ("wrong_perception", "wrong perception"):
         correct = first_type(_split_ref(params["correct_obj_type"])[0])
         wrong = next_id(_split_ref(params["wrong_obj_type"])[0])
-        lay.place(wrong, near=correct)
+        # beside the correct object, on what it stands on: never inside it (a pan in the pot
+        # the robot takes it for is another failure, a container occupied by what does not belong)
+        lay.place(wrong, on=by_id[correct].get("parent") if correct in by_id else None, near=correct)
         first = next((i for i, a in enumerate(plan, 1) if a == f"pick_up({correct})"), None)
         if first is None:
             raise ValueError(f"wrong_perception: the plan never picks up {correct}")
