@@ -98,8 +98,8 @@ support(Scene, Id, R) :-
 %  receptacle (unless that is the floor), or the scene relates Id and X by `near`,
 %  or Id is the faucet of the sink X when no `near` says otherwise.
 reachable(Scene, Id) :- held(Scene, Id), !.
-reachable(Scene, Id) :- unseen(Scene, Id), !.
-reachable(Scene, _) :- robot_at(Scene, X), X \== none, unseen(Scene, X), !.
+reachable(Scene, Id) :-
+    unseen(Scene, Id), robot_at(Scene, X), X \== none, unseen_reach(Scene, Id, X), !.
 reachable(Scene, Id) :-
     robot_at(Scene, X), X \== none,
     (   Id == X
@@ -119,9 +119,19 @@ reachable(Scene, Id) :-
 
 % An object the plan names that no observation has shown yet (state `unseen`,
 % action_model:with_unseen_named/4) is somewhere the robot has not looked: where
-% it stands, and so what the robot reaches from it, is not known, and the plan
-% is not judged on it.  What the robot finds when it gets there is.
+% it stands is not known, and the plan is judged on reaching it only as far as
+% unseen_reach/3 can tell.  What the robot finds when it gets there is judged.
 unseen(Scene, Id) :- atom(Id), has_state(Scene, Id, unseen).
+
+% From X the robot reaches an unseen Id: at Id itself; anywhere it stands when
+% X is not seen either; a small object wherever the robot is at a receptacle
+% (the egg behind the fridge door, the apple on the counter it walked to); a
+% fixture of X (the faucet of the sink).  A burner, a counter, a fridge not seen
+% is reached by going to it: a repaired plan keeps that navigation.
+unseen_reach(_, Id, X) :- Id == X, !.
+unseen_reach(S, _, X) :- unseen(S, X), !.
+unseen_reach(S, Id, X) :- obj_prop(S, Id, 'Pickupable'), obj_prop(S, X, 'Receptacle'), !.
+unseen_reach(S, Id, X) :- fixture_of(S, Id, X).
 
 % A faucet is worked from its sink (and a stove knob from its burner): the
 % robot at a sink reaches its faucet unless the scene graph puts the faucet

@@ -848,6 +848,14 @@ test(what_an_unseen_mug_holds_is_not_judged, Fs == []) :-
     start(S, [], [st(Cu, filled_with_coffee)], O0),
     check_plan(S, [navigate_to_obj(Wb), pick_up(Wb), navigate_to_obj(Cu), pour(Wb, Cu)], Fs).
 
+test(a_fixture_out_of_view_is_still_reached_by_going_to_it) :-
+    % the burner nobody has seen is not at the counter the robot stands at: a plan
+    % (or a repaired plan) that puts the mug on it without walking there is caught
+    partial_start(S, _, _, Ct, Sb), Po = 'Pot|+00.50|+01.00|-00.72',
+    check_plan(S, [navigate_to_obj(Po), pick_up(Po), navigate_to_obj(Ct), put_on(Po, Sb)], Fs),
+    classes(Fs, ['MissingNavigationFailure']),
+    check_plan(S, [navigate_to_obj(Po), pick_up(Po), navigate_to_obj(Sb), put_on(Po, Sb)], []).
+
 test(the_class_an_id_spells) :-
     action_model:id_class('Sink|-01.90|+00.97|-01.50|SinkBasin', 'SinkBasin'),
     action_model:id_class(stoveburner_4, 'StoveBurner'),
