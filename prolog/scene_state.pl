@@ -99,6 +99,8 @@ support(Scene, Id, R) :-
 %  or Id is the faucet of the sink X when no `near` says otherwise.
 reachable(Scene, Id) :- held(Scene, Id), !.
 reachable(Scene, Id) :-
+    unseen(Scene, Id), robot_at(Scene, X), X \== none, unseen_reach(Scene, Id, X), !.
+reachable(Scene, Id) :-
     robot_at(Scene, X), X \== none,
     (   Id == X
     ->  true
@@ -114,6 +116,22 @@ reachable(Scene, Id) :-
     ;   fixture_of(Scene, Id, X)
     ->  true
     ).
+
+% An object the plan names that no observation has shown yet (state `unseen`,
+% action_model:with_unseen_named/4) is somewhere the robot has not looked: where
+% it stands is not known, and the plan is judged on reaching it only as far as
+% unseen_reach/3 can tell.  What the robot finds when it gets there is judged.
+unseen(Scene, Id) :- atom(Id), has_state(Scene, Id, unseen).
+
+% From X the robot reaches an unseen Id: at Id itself; anywhere it stands when
+% X is not seen either; a small object wherever the robot is at a receptacle
+% (the egg behind the fridge door, the apple on the counter it walked to); a
+% fixture of X (the faucet of the sink).  A burner, a counter, a fridge not seen
+% is reached by going to it: a repaired plan keeps that navigation.
+unseen_reach(_, Id, X) :- Id == X, !.
+unseen_reach(S, _, X) :- unseen(S, X), !.
+unseen_reach(S, Id, X) :- obj_prop(S, Id, 'Pickupable'), obj_prop(S, X, 'Receptacle'), !.
+unseen_reach(S, Id, X) :- fixture_of(S, Id, X).
 
 % A faucet is worked from its sink (and a stove knob from its burner): the
 % robot at a sink reaches its faucet unless the scene graph puts the faucet
@@ -240,6 +258,7 @@ scene_to_dict(Scene, _{objects:Os, triples:Ts, held:H, at:A}) :-
     Scene = scene(Objs, Rels, _, H, A),
     findall(_{id:Id, class:C, states:Ss},
             ( member(Id-C, Objs), \+ has_state(Scene, Id, unmade),   % not made yet
+              \+ has_state(Scene, Id, unseen),                        % not seen yet
               findall(S, has_state(Scene, Id, S), Ss) ), Os),
     findall([S,P,O], member(r(S,P,O), Rels), Ts0),
     ( H == nothing -> G = [nothing, inside, robot_gripper] ; G = [H, inside, robot_gripper] ),

@@ -109,6 +109,21 @@ def test_wrong_perception_takes_the_pan_for_the_pot(episodes):
     assert not k.check_success(ep.task["success"])
 
 
+def test_the_object_taken_for_another_stands_beside_it_not_inside_it():
+    """REFLECT's wrong_perception swaps two objects the robot could confuse; the wrong one lies
+    next to the right one. Put into the pot (or the mug) it made a correct plan look like an
+    occupied container before the first step (OccupiedContainerFailure at the plan check)."""
+    for correct, wrong in (("Pot", "Pan"), ("Mug", "Cup")):
+        ep = convert({"name": "fill", "actions": [f"(navigate_to_obj, {correct})", f"(pick_up, {correct})",
+                                                  "(navigate_to_obj, Sink)", f"(put_in, {correct}, Sink)"],
+                      "success_condition": f"the {correct.lower()} is inside the sink.",
+                      "chosen_failure": "wrong_perception",
+                      "failure_injection_params": {"correct_obj_type": correct, "wrong_obj_type": wrong}})
+        objs = {o["id"]: o for o in ep.task["scene"]["objects"]}
+        c, w = f"{correct.lower()}_1", f"{wrong.lower()}_1"
+        assert objs[w]["parent"] == objs[c]["parent"] and objs[w]["parent"] != c, (correct, objs[w])
+
+
 def test_an_ambiguous_plan_and_an_authored_or_specified_missing_step(episodes):
     amb = episodes["Task 7"]
     assert amb.record["failure"] == "WrongStepFailure"
@@ -136,6 +151,19 @@ def test_success_sentences_parse():
     assert parse_success("bread slice is inside the toaster and toaster is turned on.", ids) == {
         "states": {"toaster_1": ["toggled_on"]}, "triples": [["bread_1_slice_1", "inside", "toaster_1"]]}
     assert parse_success("the robot should feel proud", ids) is None
+
+
+def test_the_sink_of_a_success_sentence_is_the_basin_the_plan_puts_things_in():
+    """REFLECT's "Sink" is the basin (``put_in Pot Sink``): "the pot is inside the sink" must name
+    the plan's basin, not a ``sink_1`` no scene has (a correct plan then looked like a missing step)."""
+    ids = {"Pot": "pot_1", "SinkBasin": "sinkbasin_1"}
+    assert parse_success("the pot is inside the sink.", ids) == {
+        "states": {}, "triples": [["pot_1", "inside", "sinkbasin_1"]]}
+    ep = convert({"name": "pot in sink", "actions": ["(navigate_to_obj, Pot)", "(pick_up, Pot)",
+                                                     "(navigate_to_obj, Sink)", "(put_in, Pot, Sink)"],
+                  "success_condition": "the pot is inside the sink."}, ids="thor")
+    basin = next(o["id"] for o in ep.task["scene"]["objects"] if o["type"] == "SinkBasin")
+    assert ep.task["success"]["triples"][0][2] == basin
 
 
 def test_unreadable_success_falls_back_on_the_plans_effects():

@@ -398,7 +398,11 @@ def _class_phrases(extra: Sequence[str] = ()) -> list[tuple[str, str]]:
         if t.endswith("Cracked"):
             out.append((f"cracked {_words(t.removesuffix('Cracked'))}", t))  # REFLECT: "cracked egg"
     out += [("sink", "SinkBasin"), ("stove", "StoveBurner"), ("counter", "CounterTop"), ("tv", "Television")]
-    return sorted(set(out), key=lambda p: -len(p[0]))
+    # REFLECT's "Sink" is the basin things go in (``_ALIASES``): "inside the sink" must name the
+    # basin the plan's put_in uses, never the sink's rim, whichever order the set iterates in.
+    aliased = {w for w, _ in out if w in {a.lower() for a in _ALIASES}}
+    out = [(w, t) for w, t in out if not (w in aliased and t in _ALIASES)]
+    return sorted(set(out), key=lambda p: (-len(p[0]), p[0], p[1]))
 
 
 _STATE_WORDS = {"clean": "clean", "dirty": "dirty", "sliced": "sliced", "cooked": "cooked", "toasted": "cooked",
@@ -782,7 +786,9 @@ def convert(entry: Mapping[str, Any], *, key: str | None = None, seed: int = 0, 
     elif failure in ("wrong_perception", "wrong perception"):
         correct = first_type(_split_ref(params["correct_obj_type"])[0])
         wrong = next_id(_split_ref(params["wrong_obj_type"])[0])
-        lay.place(wrong, near=correct)
+        # beside the correct object, on what it stands on: never inside it (a pan in the pot
+        # the robot takes it for is another failure, a container occupied by what does not belong)
+        lay.place(wrong, on=by_id[correct].get("parent") if correct in by_id else None, near=correct)
         first = next((i for i, a in enumerate(plan, 1) if a == f"pick_up({correct})"), None)
         if first is None:
             raise ValueError(f"wrong_perception: the plan never picks up {correct}")
