@@ -202,12 +202,21 @@ goal_subject(r(Id, _, _), Id).
 goal_true_for(G, X, S) :- goal_true_for(G, X, [], S).
 goal_true_for(st(_, St), X, _, S) :- has_state(S, X, St).
 goal_true_for(r(_, P, B), X, Ids, S) :-
-    (   \+ obj_class(S, B, _) -> rel(S, X, P, B)
-    ;   \+ has_state(S, B, broken) -> rel(S, X, P, B)
+    (   \+ obj_class(S, B, _) -> goal_rel(S, X, P, B)
+    ;   \+ has_state(S, B, broken) -> goal_rel(S, X, P, B)
     ;   obj_class(S, B, C), obj_class(S, Y, C), Y \== B, fit(S, Y), \+ memberchk(Y, Ids),
-        rel(S, X, P, Y)
+        goal_rel(S, X, P, Y)
     ->  true
     ).
+
+%! goal_rel(+Scene, +X, +P, +Y) is semidet.
+%  X stands in relation P to Y as a success condition reads it — the very
+%  reading of project/4 (action_model's rel_goal/4): "in" and "on" are one
+%  placement, and placement nests, so a potato on a plate in the microwave is
+%  in the microwave.  Read literally, the planner's own goal test rejected
+%  every plan of REFLECT's heat-potato family (the plate goes in, not the
+%  potato), and so every recovery of it.
+goal_rel(S, X, P, Y) :- action_model:rel_goal(S, X, P, Y).
 
 %  The goals the heuristic counts: those project/4 keeps for the humans served.
 servable(Goals, Humans, S, Out) :- servable_goals(Goals, Humans, S, Out).
@@ -640,7 +649,7 @@ plan_ok(S, Plan, Ctx) :-
 % Some candidate object satisfies the goal on its own (a necessary
 % condition of unmet_goals/3 finding a consistent assignment).
 plausible(st(Id, St), S) :- cand(S, Id, X), has_state(S, X, St), !.
-plausible(r(A, P, B), S) :- cand(S, A, X), cand(S, B, Y), rel(S, X, P, Y), !.
+plausible(r(A, P, B), S) :- cand(S, A, X), cand(S, B, Y), goal_rel(S, X, P, Y), !.
 cand(S, Id, X) :-
     (   obj_class(S, Id, C)
     ->  ( X = Id ; obj_class(S, X, C), X \== Id, \+ has_state(S, X, broken) )

@@ -320,4 +320,25 @@ test(the_time_bound_stops_the_search) :-
     Cpu < 0.1,              % the CPU bound, with one successor's work of slack
     Dt < 0.8.               % the wall-time safety net is 10 x 0.05 s
 
+		 /*******************************
+		 *        NESTED PLACEMENT      *
+		 *******************************/
+
+% "The potato is on a plate and in the microwave" (REFLECT's heat potato): the
+% potato is in the microwave through the plate it lies on, as project/4 reads a
+% goal.  A plan that puts the plate into the microwave meets both goals; the
+% planner's own goal test and validity check read placement the same way.
+test(a_goal_in_a_receptacle_is_met_through_the_dish_the_object_lies_on) :-
+    scene([o(potato, 'Potato', []), o(plate, 'Plate', [clean]), o(mw, 'Microwave', [closed, toggled_off])],
+          [t(plate, on_top_of, counter), t(potato, on_top_of, plate), t(mw, on_top_of, counter2)], S),
+    maplist(kid, [potato, plate, mw], [Po, Pl, Mw]),
+    Goals = [r(Po, on_top_of, Pl), r(Po, inside, Mw), st(Mw, toggled_on)],
+    Plan0 = [navigate_to_obj(Pl), pick_up(Pl), navigate_to_obj(Mw), open_obj(Mw), put_in(Pl, Mw),
+             close_obj(Mw), toggle_on(Mw)],
+    project(S, Plan0, ctx([], Goals), ok(_)),
+    plan_valid(S, Plan0, ctx([], Goals), []),
+    planned(S, Goals, Plan),
+    memberchk(put_in(Pl, Mw), Plan),
+    \+ member(put_in(Po, Mw), Plan).
+
 :- end_tests(planner).
