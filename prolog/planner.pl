@@ -210,13 +210,23 @@ goal_true_for(r(_, P, B), X, Ids, S) :-
     ).
 
 %! goal_rel(+Scene, +X, +P, +Y) is semidet.
-%  X stands in relation P to Y as a success condition reads it — the very
-%  reading of project/4 (action_model's rel_goal/4): "in" and "on" are one
-%  placement, and placement nests, so a potato on a plate in the microwave is
-%  in the microwave.  Read literally, the planner's own goal test rejected
-%  every plan of REFLECT's heat-potato family (the plate goes in, not the
-%  potato), and so every recovery of it.
-goal_rel(S, X, P, Y) :- action_model:rel_goal(S, X, P, Y).
+%  X stands in relation P to Y as the world judges a success condition
+%  (AI2-THOR's parentReceptacles, read as the kitchen's judge reads them):
+%  `inside` holds through nesting — a potato on a plate in the microwave is in
+%  the microwave (the last link is `inside`, the ones below it any placement)
+%  — while `on_top_of` is the object's own support: a mug in the coffee
+%  machine is not on the counter the machine stands on.  Read literally, the
+%  planner's goal test rejected every recovery of REFLECT's heat-potato family
+%  (the plate goes into the microwave, not the potato); read as loosely as
+%  detection reads it, a recovery would leave the mug in the machine.
+goal_rel(S, X, inside, Y) :- !, inside_chain(S, X, Y, 0).
+goal_rel(S, X, P, Y) :- rel(S, X, P, Y).
+
+inside_chain(S, X, Y, _) :- rel(S, X, inside, Y), !.
+inside_chain(S, X, Y, D) :-
+    D < 5, Y \== robot_gripper,
+    ( rel(S, X, inside, R) ; rel(S, X, on_top_of, R) ), R \== robot_gripper, R \== Y,
+    D1 is D + 1, inside_chain(S, R, Y, D1), !.
 
 %  The goals the heuristic counts: those project/4 keeps for the humans served.
 servable(Goals, Humans, S, Out) :- servable_goals(Goals, Humans, S, Out).

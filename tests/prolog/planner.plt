@@ -341,4 +341,18 @@ test(a_goal_in_a_receptacle_is_met_through_the_dish_the_object_lies_on) :-
     memberchk(put_in(Pl, Mw), Plan),
     \+ member(put_in(Po, Mw), Plan).
 
+% ... but a mug in the coffee machine is not on the counter the machine stands
+% on (AI2-THOR's judge reads the object's own support): the recovery that
+% brews coffee still takes the mug out onto the counter.
+test(a_goal_on_a_surface_is_not_met_through_the_appliance_on_it) :-
+    scene([o(mug, 'Mug', [clean, empty])], [t(mug, on_top_of, counter)], S),
+    maplist(kid, [mug, cm, counter2], [M, Cm, Ct2]),
+    Goals = [st(M, filled_with_coffee), r(M, on_top_of, Ct2)],
+    Plan0 = [navigate_to_obj(M), pick_up(M), navigate_to_obj(Cm), put_in(M, Cm), toggle_on(Cm), toggle_off(Cm)],
+    \+ plan_valid(S, Plan0, ctx([], Goals), []),
+    append(Plan0, [pick_up(M), put_on(M, Ct2)], Plan1),
+    plan_valid(S, Plan1, ctx([], Goals), []),
+    minimize_plan(S, Plan1, ctx([], Goals), Min),
+    last(Min, put_on(M, Ct2)).
+
 :- end_tests(planner).
