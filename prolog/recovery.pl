@@ -265,7 +265,10 @@ bindings(S, Info, Bind) :-
     first_or_none(class_object(S, 'SinkBasin'), Sink),
     first_or_none(faucet_for(S, Sink), Faucet),
     first_or_none(class_object(S, 'GarbageCan'), Garbage),
-    first_or_none(counter_for(S), Counter),
+    % the counter to put a blocker down on is one out of the blocked object's way
+    (   get_dict(blocker, Info, _) -> first_or_none(aside_for(S, O), Counter)
+    ;   first_or_none(counter_for(S), Counter)
+    ),
     ( get_dict(receptacle, Info, R) -> first_or_none(free_spot_for(S, R), Free) ; Free = none ),
     ( O \== none, support(S, O, Origin0) -> Origin = Origin0 ; Origin = none ),
     ( get_dict(resume, Info, Resume0) -> Resume = Resume0 ; robot_at(S, Resume) ),
@@ -297,6 +300,21 @@ faucet_for(S, _, F) :- class_object(S, 'Faucet', F), !.
 counter_for(S, C) :- class_object(S, 'CounterTop', C), reachable(S, C), !.
 counter_for(S, C) :- class_object(S, 'CounterTop', C), !.
 counter_for(S, C) :- class_object(S, 'DiningTable', C), !.
+
+%! aside_for(+Scene, +Obj, -Surface) is semidet.
+%  Where to put something out of Obj's way: a counter (else a table) that Obj
+%  does not stand on, directly or up its support chain.  Put back down on
+%  Obj's own surface, a blocker may land in front of it again (AI2-THOR's
+%  PutObject chooses the spot).  With no other surface, the counter.
+aside_for(S, O, C) :-
+    O \== none,
+    member(K, ['CounterTop', 'DiningTable']),
+    class_object(S, K, C), \+ supports_up(S, O, C, 0), !.
+aside_for(S, _, C) :- counter_for(S, C).
+
+supports_up(S, O, C, D) :-
+    D < 6, support(S, O, R),
+    ( R == C -> true ; D1 is D + 1, supports_up(S, R, C, D1) ).
 
 free_spot_for(S, R, F) :-
     obj_class(S, R, C), obj_class(S, F, C), F \== R, \+ occupant(S, F, none, _).

@@ -15,7 +15,7 @@
 %! source_sha256(?Hex:atom) is det.
 %
 %  SHA-256 of the concatenated sorted TTL files this file was compiled from.
-source_sha256('da47c0f60c4e58688632548f56853eec8ac42c965971186047256303cea76ef8').
+source_sha256('8baf13918eda404e3316bf3e84ee6b36c94fcee4fef61287e146fed86627266a').
 
 %! ot(?Subject, ?Predicate, ?Object) is nondet.
 %
@@ -1679,9 +1679,9 @@ ot('RemoteControl', hasMaterial, 'Plastic').
 ot('RemoteControl', hasProperty, 'Pickupable').
 ot('RemoteControl', subClassOf, 'Electronics').
 ot('RemoteControl', type, 'owl:Class').
-ot('RemoveBlockingObject', comment, "?blocker is the object B of the triple [B, blocking, ?obj].").
+ot('RemoveBlockingObject', comment, "?blocker is the object B of the triple [B, blocking, ?obj]; for a blocked ?obj, ?counter is a counter (else a table) ?obj does not stand on (recovery.pl, aside_for/3).").
 ot('RemoveBlockingObject', edit, 'InsertBeforeFailedStep').
-ot('RemoveBlockingObject', instruction, "Another object is in the way of the object to take. Pick up the object in the way, put it down on the counter, then continue.").
+ot('RemoveBlockingObject', instruction, "Another object is in the way of the object to take. Pick up the object in the way, put it down on another counter (not the one the object to take stands on, where it could land in the way again), then continue.").
 ot('RemoveBlockingObject', priority, 1).
 ot('RemoveBlockingObject', template, "pick_up(?blocker), put_on(?blocker, ?counter)").
 ot('RemoveBlockingObject', treats, 'BlockedObjectFailure').

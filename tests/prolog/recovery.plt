@@ -305,6 +305,18 @@ test(a_blocking_object_is_moved_away_first) :-
     once(( member(put_on(x1, _), Plan) )),
     before(put_on(x1, _), pick_up(M), Plan).
 
+% Put back down on the counter the blocked mug stands on, the cup may land in
+% front of it again (AI2-THOR's PutObject chooses the spot; REFLECT's make-salad
+% knife behind a pot looped until the depth bound): it goes to another surface.
+test(a_blocking_object_is_put_aside_on_another_surface_than_the_blocked_one) :-
+    coffee_session(S, [o(x1, 'Cup', [clean, empty]), t(x1, on_top_of, counter), t(x1, blocking, mug)]),
+    coffee_plan(P), id(mug, M), id(counter, Ct),
+    check_plan(S, P, Fs), classes(Fs, ['BlockedObjectFailure']),
+    recovered(S, P, Fs, _, Plan),
+    member(put_on(x1, R), Plan), !,
+    R \== Ct,
+    before(put_on(x1, R), pick_up(M), Plan).
+
 		 /*******************************
 		 *      PLANNING FAILURES       *
 		 *******************************/
