@@ -568,19 +568,13 @@ needs(open_obj(W), W, 'Openable').
 needs(pick_up(W), W, 'Pickupable').
 
 % The products the plan names after W's class (tomatosliced_1 for the tomato it slices)
-% become the goals' products of G's class (applesliced_1), in order of use; so do the
-% products of G's class the plan names and no goal does (the plan's eggcracked_1 for
-% the goal's eggcracked_2: the goal's name is the one a client's judge binds).
+% become the goals' products of G's class (applesliced_1), in order of use.
 product_renames(S, Plan, GO, WC, GC, Pairs) :-
     findall(P, ( member(A, Plan), action_objects(A, Os), member(P, Os),
-                 product_name(S, P, PC, _),
-                 ( made_from(WC, PC) -> true ; made_from(GC, PC), \+ memberchk(P, GO) ) ), Ps0),
-    list_to_set(Ps0, Ps),
-    findall(Q, ( member(Q, GO), \+ memberchk(Q, Ps), \+ plan_mentions(Plan, Q),
-                 product_name(S, Q, QC, _), made_from(GC, QC) ), Qs0),
+                 product_name(S, P, PC, _), made_from(WC, PC) ), Ps0), list_to_set(Ps0, Ps),
+    findall(Q, ( member(Q, GO), \+ memberchk(Q, Ps), product_name(S, Q, QC, _), made_from(GC, QC) ), Qs0),
     list_to_set(Qs0, Qs),
     pair_up(Ps, Qs, Pairs).
-plan_mentions(Plan, X) :- member(A, Plan), action_objects(A, Os), memberchk(X, Os), !.
 made_from(C, PC) :- ( slices_into(C, PC) ; cracks_into(C, PC) ), !.
 pair_up([P|Ps], [Q|Qs], [P-Q|R]) :- !, pair_up(Ps, Qs, R).
 pair_up(_, _, []).

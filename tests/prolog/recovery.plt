@@ -333,20 +333,6 @@ test(a_plan_on_the_wrong_food_is_renamed_with_its_ai2thor_named_slices) :-
     memberchk(slice_obj(Br), Plan), memberchk(put_on(BS, Pl), Plan),
     \+ mentions_obj(Plan, To).
 
-% The plan cracks an apple where the goal wants the egg, and names the cracked
-% egg eggcracked_1 while the goal names it eggcracked_2: the repair cracks the
-% egg and uses the goal's name, so that the client's judge can bind it.
-test(a_plan_on_the_wrong_object_takes_the_goals_product_name) :-
-    id(egg, Eg), id(pan, Pn), id(fridge, Fr),
-    prep(S, [], [r(eggcracked_2, on_top_of, Pn)], [o(apple_1, 'Apple', []), t(apple_1, on_top_of, counter),
-                                                untriple(egg), t(egg, on_top_of, counter)]),
-    P = [navigate_to_obj(apple_1), pick_up(apple_1), navigate_to_obj(Pn), crack_obj(apple_1),
-         put_in(eggcracked_1, Pn)],
-    check_plan(S, P, Fs), classes(Fs, ['WrongStepFailure']),
-    recovered(S, P, Fs, _, Plan),
-    memberchk(crack_obj(Eg), Plan), memberchk(put_in(eggcracked_2, Pn), Plan),
-    \+ mentions_obj(Plan, eggcracked_1), ignore(Fr = Fr).
-
 		 /*******************************
 		 *      PLANNING FAILURES       *
 		 *******************************/
