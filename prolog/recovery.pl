@@ -436,7 +436,7 @@ bind_arg(Bind, S, V) :-
 %  the plan valid; its kind names the planning failure:
 %    inserting a navigation            -> MissingNavigationFailure
 %    inserting another achiever        -> MissingStepFailure
-%    replacing or deleting a step      -> WrongStepFailure
+%    replacing, deleting or moving a step -> WrongStepFailure
 %  Repair = repair(Edit, NewPlan).  Bounded: candidates come from the unmet
 %  condition and the objects the plan and goals mention.
 planning_repair(S, Plan, Ctx, Result, Class, repair(Edit, NewPlan)) :-
@@ -456,6 +456,7 @@ edit_position(insert(J, _), J).
 edit_position(replace(J, _), J).
 edit_position(delete(J), J).
 edit_position(rename(J, _, _), J).
+edit_position(move(J, _), J).
 
 %! prefix_scenes(+Plan, +Scene, +Ctx, -Scenes) is det.
 %  Scenes[J] is the projected scene before step J, for every J up to the
@@ -475,6 +476,7 @@ edit_cost(insert(_, Acts), C) :- length(Acts, C).
 edit_cost(replace(_, _), 1).
 edit_cost(delete(_), 1).
 edit_cost(rename(_, _, _), 1).
+edit_cost(move(_, _), 1).
 
 repair_candidate(_, Plan, _, fail(K, _, unmet(not_reachable(T)), _), 'MissingNavigationFailure',
                  insert(K, [navigate_to_obj(T)]), NewPlan) :-
@@ -518,6 +520,18 @@ repair_candidate(_, Plan, _, Result, 'WrongStepFailure', delete(J), NewPlan) :-
     failure_index(Plan, Result, K),
     between_down(K, 1, J),
     replace_at(J, [], Plan, NewPlan).
+% Steps in the wrong order (REFLECT's "wrong order": the knife put down before
+% the slicing): a step up to six before the one that cannot run moves to just
+% after it (or up to three steps later).  Navigations are not moved: the
+% closure adds the walks the moved step needs.
+repair_candidate(_, Plan, _, fail(K, _, _, _), 'WrongStepFailure', move(J, L), NewPlan) :-
+    K1 is K - 1, JMin is max(1, K - 6),
+    between_down(K1, JMin, J),
+    nth1(J, Plan, A), A \= navigate_to_obj(_),
+    replace_at(J, [], Plan, Plan1),              % the failed step is now step K - 1
+    length(Plan1, N1), LMax is min(K + 2, N1 + 1),
+    between(K, LMax, L),
+    insert_at(L, [A], Plan1, NewPlan).
 repair_candidate(S, Plan, ctx(_, Goals), _, 'WrongStepFailure', rename(J, W, G), NewPlan) :-
     % a wrongly chosen object: the plan works on W (a bowl, an apple) where the goals want G
     % (the plate, the tomato); every step on W (and on what is made of W) is about G instead

@@ -337,6 +337,22 @@ test(a_plan_on_the_wrong_food_is_renamed_with_its_ai2thor_named_slices) :-
 		 *      PLANNING FAILURES       *
 		 *******************************/
 
+% Two steps in the wrong order (REFLECT's authored "wrong order"): the knife is
+% put down before the bread is sliced.  No single insertion, replacement or
+% deletion repairs it (a second pick-up of the knife leaves the hand full for
+% the slice); moving the put-down after the slicing does, and names the plan's
+% failure a wrong step.
+test(a_step_done_too_early_is_moved_after_the_step_that_needs_it) :-
+    id(bread, Br), id(plate, Pl), id(knife, Kn), id(counter, Ct),
+    atom_concat(Br, '_slice_1', BS),
+    prep(S, [], [r(BS, on_top_of, Pl)], []),
+    P = [navigate_to_obj(Kn), pick_up(Kn), navigate_to_obj(Br), put_on(Kn, Ct), slice_obj(Br),
+         pick_up(BS), navigate_to_obj(Pl), put_on(BS, Pl)],
+    check_plan(S, P, Fs), classes(Fs, ['WrongStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(slice_obj(Br), put_on(Kn, Ct), Plan),
+    before(put_on(Kn, Ct), pick_up(BS), Plan).
+
 test(a_missing_brewing_step_is_inserted) :-
     coffee_session(S, []), coffee_plan(P0), id(cm, Cm), id(mug, M),
     subtract(P0, [toggle_on(Cm), toggle_off(Cm)], P),
