@@ -57,8 +57,11 @@ recover(S0, Plan, Ctx, Failures0, Recovery) :-
     doubt_location(S0, Failures0, S),
     standing_hazards(S, Failures0, Failures),
     % a block run into stays when the robot walks off and back (action_model)
-    findall(O, ( member(failure('BlockedObjectFailure', I), Failures), is_dict(I),
-                 get_dict(obj, I, O) ), Blocked),
+    % (and so does a block of the blocker itself: an apple in front of the cup
+    % in front of the mug)
+    findall(X, ( member(failure('BlockedObjectFailure', I), Failures), is_dict(I),
+                 get_dict(obj, I, O), blocked_chain(S, O, 0, X) ), Blocked0),
+    sort(Blocked0, Blocked),
     b_setval(recovery_firm_blocking, Blocked),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
@@ -74,6 +77,13 @@ recover(S0, Plan, Ctx, Failures0, Recovery) :-
         fallback_reason(S, Plan, Ctx, Info, Reason),
         Recovery = recovery([], [], [], false, Reason)
     ).
+
+% blocked_chain(+S, +O, +Depth, -X): O, and what blocks O when that is blocked
+% in turn (up to three links).
+blocked_chain(_, O, _, O).
+blocked_chain(S, O, D, X) :-
+    D < 3, blocker(S, O, B), blocker(S, B, _),
+    D1 is D + 1, blocked_chain(S, B, D1, X).
 
 % The executor refused an action the model held possible and reachable: the
 % belief most likely wrong is where the robot stands (a navigation that
@@ -372,11 +382,14 @@ apply_edit('InsertBeforeFailedStep', Template, _, S, Plan0, Ctx, Bind, Plan) :-
               length(Plan1, L) ), Cands)),
     (   Cands \== []
     ->  sort(1, @=<, Cands, [_-_-Plan|_])
-    ;   between_down(KMax, 1, J),
+    ;   % no point gives a valid plan yet: the latest point where the plan still
+        % reaches the inserted actions (they may fail themselves, a blocker that
+        % is blocked in turn: the repair round clears that first)
+        between_down(KMax, 1, J),
         insert_at(J, Acts, Plan0, Plan),
         add_navigation(S, Plan, Ctx, Plan1),
         project(S, Plan1, Ctx, R),
-        \+ ( R = fail(K2, _, _, _), K2 =< J ), !
+        \+ ( R = fail(K2, _, _, _), K2 < J ), !
     ).
 apply_edit('ReplaceFailedStep', Template, _, _, Plan0, _, Bind, Plan) :-
     parse_template(Template, Bind, Acts), Acts \== [],
@@ -647,7 +660,7 @@ achievers(not_made(O), SB, _, Acts) :-
     (   slices_into(C2, PC) -> Acts = [slice_obj(P)]
     ;   cracks_into(C2, PC), ( held(SB, P) -> Acts = [crack_obj(P)] ; Acts = [pick_up(P), crack_obj(P)] )
     ).
-achievers(blocked(_, B), SB, _, [pick_up(B), put_on(B, C)]) :- counter_for(SB, C).
+achievers(blocked(O, B), SB, _, [pick_up(B), put_on(B, C)]) :- aside_for(SB, O, C).
 
 %! goal_achievers(+Goal, +Scene, -Actions) is nondet.
 goal_achievers(r(O, inside, R), _, [put_in(O, R)]).

@@ -333,6 +333,22 @@ test(a_plan_on_the_wrong_food_is_renamed_with_its_ai2thor_named_slices) :-
     memberchk(slice_obj(Br), Plan), memberchk(put_on(BS, Pl), Plan),
     \+ mentions_obj(Plan, To).
 
+% A chain of blocks (an apple in front of the cup that is in front of the mug,
+% as AI2-THOR's crowded counters have): the cup cannot be taken away before the
+% apple is, so the template's own first step cannot run; the repair clears the
+% apple first, and both go to another counter than the mug's.
+test(a_blocker_that_is_itself_blocked_is_freed_first) :-
+    Changes = [o(x1, 'Cup', [clean, empty]), t(x1, on_top_of, counter), t(x1, blocking, mug),
+               o(x2, 'Apple', []), t(x2, on_top_of, counter), t(x2, blocking, x1)],
+    coffee_session(S, []), coffee_plan([Nav|Rest]), id(mug, M), id(counter, Ct),
+    kitchen_obs(Changes, Obs),
+    act(S, Nav, Obs, Rest, Fs),                     % walked up to the mug: both blocks seen
+    classes(Fs, ['BlockedObjectFailure']),
+    recovered(S, Rest, Fs, _, Plan),
+    before(pick_up(x2), pick_up(x1), Plan),
+    before(pick_up(x1), pick_up(M), Plan),
+    \+ member(put_on(x1, Ct), Plan), \+ member(put_on(x2, Ct), Plan).
+
 		 /*******************************
 		 *      PLANNING FAILURES       *
 		 *******************************/
