@@ -202,12 +202,31 @@ goal_subject(r(Id, _, _), Id).
 goal_true_for(G, X, S) :- goal_true_for(G, X, [], S).
 goal_true_for(st(_, St), X, _, S) :- has_state(S, X, St).
 goal_true_for(r(_, P, B), X, Ids, S) :-
-    (   \+ obj_class(S, B, _) -> rel(S, X, P, B)
-    ;   \+ has_state(S, B, broken) -> rel(S, X, P, B)
+    (   \+ obj_class(S, B, _) -> goal_rel(S, X, P, B)
+    ;   \+ has_state(S, B, broken) -> goal_rel(S, X, P, B)
     ;   obj_class(S, B, C), obj_class(S, Y, C), Y \== B, fit(S, Y), \+ memberchk(Y, Ids),
-        rel(S, X, P, Y)
+        goal_rel(S, X, P, Y)
     ->  true
     ).
+
+%! goal_rel(+Scene, +X, +P, +Y) is semidet.
+%  X stands in relation P to Y as the world judges a success condition
+%  (AI2-THOR's parentReceptacles, read as the kitchen's judge reads them):
+%  `inside` holds through nesting — a potato on a plate in the microwave is in
+%  the microwave (the last link is `inside`, the ones below it any placement)
+%  — while `on_top_of` is the object's own support: a mug in the coffee
+%  machine is not on the counter the machine stands on.  Read literally, the
+%  planner's goal test rejected every recovery of REFLECT's heat-potato family
+%  (the plate goes into the microwave, not the potato); read as loosely as
+%  detection reads it, a recovery would leave the mug in the machine.
+goal_rel(S, X, inside, Y) :- !, inside_chain(S, X, Y, 0).
+goal_rel(S, X, P, Y) :- rel(S, X, P, Y).
+
+inside_chain(S, X, Y, _) :- rel(S, X, inside, Y), !.
+inside_chain(S, X, Y, D) :-
+    D < 5, Y \== robot_gripper,
+    ( rel(S, X, inside, R) ; rel(S, X, on_top_of, R) ), R \== robot_gripper, R \== Y,
+    D1 is D + 1, inside_chain(S, R, Y, D1), !.
 
 %  The goals the heuristic counts: those project/4 keeps for the humans served.
 servable(Goals, Humans, S, Out) :- servable_goals(Goals, Humans, S, Out).
@@ -640,7 +659,7 @@ plan_ok(S, Plan, Ctx) :-
 % Some candidate object satisfies the goal on its own (a necessary
 % condition of unmet_goals/3 finding a consistent assignment).
 plausible(st(Id, St), S) :- cand(S, Id, X), has_state(S, X, St), !.
-plausible(r(A, P, B), S) :- cand(S, A, X), cand(S, B, Y), rel(S, X, P, Y), !.
+plausible(r(A, P, B), S) :- cand(S, A, X), cand(S, B, Y), goal_rel(S, X, P, Y), !.
 cand(S, Id, X) :-
     (   obj_class(S, Id, C)
     ->  ( X = Id ; obj_class(S, X, C), X \== Id, \+ has_state(S, X, broken) )

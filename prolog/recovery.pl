@@ -57,8 +57,11 @@ recover(S0, Plan, Ctx, Failures0, Recovery) :-
     doubt_location(S0, Failures0, S),
     standing_hazards(S, Failures0, Failures),
     % a block run into stays when the robot walks off and back (action_model)
-    findall(O, ( member(failure('BlockedObjectFailure', I), Failures), is_dict(I),
-                 get_dict(obj, I, O) ), Blocked),
+    % (and so does a block of the blocker itself: an apple in front of the cup
+    % in front of the mug)
+    findall(X, ( member(failure('BlockedObjectFailure', I), Failures), is_dict(I),
+                 get_dict(obj, I, O), blocked_chain(S, O, 0, X) ), Blocked0),
+    sort(Blocked0, Blocked),
     b_setval(recovery_firm_blocking, Blocked),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
@@ -74,6 +77,13 @@ recover(S0, Plan, Ctx, Failures0, Recovery) :-
         fallback_reason(S, Plan, Ctx, Info, Reason),
         Recovery = recovery([], [], [], false, Reason)
     ).
+
+% blocked_chain(+S, +O, +Depth, -X): O, and what blocks O when that is blocked
+% in turn (up to three links).
+blocked_chain(_, O, _, O).
+blocked_chain(S, O, D, X) :-
+    D < 3, blocker(S, O, B), blocker(S, B, _),
+    D1 is D + 1, blocked_chain(S, B, D1, X).
 
 % The executor refused an action the model held possible and reachable: the
 % belief most likely wrong is where the robot stands (a navigation that
@@ -265,7 +275,10 @@ bindings(S, Info, Bind) :-
     first_or_none(class_object(S, 'SinkBasin'), Sink),
     first_or_none(faucet_for(S, Sink), Faucet),
     first_or_none(class_object(S, 'GarbageCan'), Garbage),
-    first_or_none(counter_for(S), Counter),
+    % the counter to put a blocker down on is one out of the blocked object's way
+    (   get_dict(blocker, Info, _) -> first_or_none(aside_for(S, O), Counter)
+    ;   first_or_none(counter_for(S), Counter)
+    ),
     ( get_dict(receptacle, Info, R) -> first_or_none(free_spot_for(S, R), Free) ; Free = none ),
     ( O \== none, support(S, O, Origin0) -> Origin = Origin0 ; Origin = none ),
     ( get_dict(resume, Info, Resume0) -> Resume = Resume0 ; robot_at(S, Resume) ),
@@ -297,6 +310,21 @@ faucet_for(S, _, F) :- class_object(S, 'Faucet', F), !.
 counter_for(S, C) :- class_object(S, 'CounterTop', C), reachable(S, C), !.
 counter_for(S, C) :- class_object(S, 'CounterTop', C), !.
 counter_for(S, C) :- class_object(S, 'DiningTable', C), !.
+
+%! aside_for(+Scene, +Obj, -Surface) is semidet.
+%  Where to put something out of Obj's way: a counter (else a table) that Obj
+%  does not stand on, directly or up its support chain.  Put back down on
+%  Obj's own surface, a blocker may land in front of it again (AI2-THOR's
+%  PutObject chooses the spot).  With no other surface, the counter.
+aside_for(S, O, C) :-
+    O \== none,
+    member(K, ['CounterTop', 'DiningTable']),
+    class_object(S, K, C), \+ supports_up(S, O, C, 0), !.
+aside_for(S, _, C) :- counter_for(S, C).
+
+supports_up(S, O, C, D) :-
+    D < 6, support(S, O, R),
+    ( R == C -> true ; D1 is D + 1, supports_up(S, R, C, D1) ).
 
 free_spot_for(S, R, F) :-
     obj_class(S, R, C), obj_class(S, F, C), F \== R, \+ occupant(S, F, none, _).
@@ -354,11 +382,14 @@ apply_edit('InsertBeforeFailedStep', Template, _, S, Plan0, Ctx, Bind, Plan) :-
               length(Plan1, L) ), Cands)),
     (   Cands \== []
     ->  sort(1, @=<, Cands, [_-_-Plan|_])
-    ;   between_down(KMax, 1, J),
+    ;   % no point gives a valid plan yet: the latest point where the plan still
+        % reaches the inserted actions (they may fail themselves, a blocker that
+        % is blocked in turn: the repair round clears that first)
+        between_down(KMax, 1, J),
         insert_at(J, Acts, Plan0, Plan),
         add_navigation(S, Plan, Ctx, Plan1),
         project(S, Plan1, Ctx, R),
-        \+ ( R = fail(K2, _, _, _), K2 =< J ), !
+        \+ ( R = fail(K2, _, _, _), K2 < J ), !
     ).
 apply_edit('ReplaceFailedStep', Template, _, _, Plan0, _, Bind, Plan) :-
     parse_template(Template, Bind, Acts), Acts \== [],
@@ -418,7 +449,7 @@ bind_arg(Bind, S, V) :-
 %  the plan valid; its kind names the planning failure:
 %    inserting a navigation            -> MissingNavigationFailure
 %    inserting another achiever        -> MissingStepFailure
-%    replacing or deleting a step      -> WrongStepFailure
+%    replacing, deleting or moving a step -> WrongStepFailure
 %  Repair = repair(Edit, NewPlan).  Bounded: candidates come from the unmet
 %  condition and the objects the plan and goals mention.
 planning_repair(S, Plan, Ctx, Result, Class, repair(Edit, NewPlan)) :-
@@ -438,6 +469,7 @@ edit_position(insert(J, _), J).
 edit_position(replace(J, _), J).
 edit_position(delete(J), J).
 edit_position(rename(J, _, _), J).
+edit_position(move(J, _), J).
 
 %! prefix_scenes(+Plan, +Scene, +Ctx, -Scenes) is det.
 %  Scenes[J] is the projected scene before step J, for every J up to the
@@ -457,6 +489,7 @@ edit_cost(insert(_, Acts), C) :- length(Acts, C).
 edit_cost(replace(_, _), 1).
 edit_cost(delete(_), 1).
 edit_cost(rename(_, _, _), 1).
+edit_cost(move(_, _), 1).
 
 repair_candidate(_, Plan, _, fail(K, _, unmet(not_reachable(T)), _), 'MissingNavigationFailure',
                  insert(K, [navigate_to_obj(T)]), NewPlan) :-
@@ -500,6 +533,18 @@ repair_candidate(_, Plan, _, Result, 'WrongStepFailure', delete(J), NewPlan) :-
     failure_index(Plan, Result, K),
     between_down(K, 1, J),
     replace_at(J, [], Plan, NewPlan).
+% Steps in the wrong order (REFLECT's "wrong order": the knife put down before
+% the slicing): a step up to six before the one that cannot run moves to just
+% after it (or up to three steps later).  Navigations are not moved: the
+% closure adds the walks the moved step needs.
+repair_candidate(_, Plan, _, fail(K, _, _, _), 'WrongStepFailure', move(J, L), NewPlan) :-
+    K1 is K - 1, JMin is max(1, K - 6),
+    between_down(K1, JMin, J),
+    nth1(J, Plan, A), A \= navigate_to_obj(_),
+    replace_at(J, [], Plan, Plan1),              % the failed step is now step K - 1
+    length(Plan1, N1), LMax is min(K + 2, N1 + 1),
+    between(K, LMax, L),
+    insert_at(L, [A], Plan1, NewPlan).
 repair_candidate(S, Plan, ctx(_, Goals), _, 'WrongStepFailure', rename(J, W, G), NewPlan) :-
     % a wrongly chosen object: the plan works on W (a bowl, an apple) where the goals want G
     % (the plate, the tomato); every step on W (and on what is made of W) is about G instead
@@ -512,8 +557,10 @@ repair_candidate(S, Plan, ctx(_, Goals), _, 'WrongStepFailure', rename(J, W, G),
     once(( nth1(J, Plan, A1), action_objects(A1, Os1), memberchk(W, Os1) )),
     obj_class(S, G, GC),
     product_renames(S, Plan, GO, WC, GC, PR),
-    maplist(substitute(W, G), Plan, Plan1),
-    substitute_ids(PR, Plan1, NewPlan).
+    % the products first: renaming W first would turn W's AI2-THOR-named slice
+    % (Tomato|...|TomatoSliced_0) into an id nothing makes (Bread|...|TomatoSliced_0)
+    substitute_ids(PR, Plan, Plan1),
+    maplist(substitute(W, G), Plan1, NewPlan).
 
 % G: an unbroken object the plan never names, of another class than W but of the same kind
 % (both things to handle, or both receptacles), that a goal names, or whose class makes what
@@ -613,7 +660,7 @@ achievers(not_made(O), SB, _, Acts) :-
     (   slices_into(C2, PC) -> Acts = [slice_obj(P)]
     ;   cracks_into(C2, PC), ( held(SB, P) -> Acts = [crack_obj(P)] ; Acts = [pick_up(P), crack_obj(P)] )
     ).
-achievers(blocked(_, B), SB, _, [pick_up(B), put_on(B, C)]) :- counter_for(SB, C).
+achievers(blocked(O, B), SB, _, [pick_up(B), put_on(B, C)]) :- aside_for(SB, O, C).
 
 %! goal_achievers(+Goal, +Scene, -Actions) is nondet.
 goal_achievers(r(O, inside, R), _, [put_in(O, R)]).

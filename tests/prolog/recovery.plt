@@ -305,9 +305,69 @@ test(a_blocking_object_is_moved_away_first) :-
     once(( member(put_on(x1, _), Plan) )),
     before(put_on(x1, _), pick_up(M), Plan).
 
+% Put back down on the counter the blocked mug stands on, the cup may land in
+% front of it again (AI2-THOR's PutObject chooses the spot; REFLECT's make-salad
+% knife behind a pot looped until the depth bound): it goes to another surface.
+test(a_blocking_object_is_put_aside_on_another_surface_than_the_blocked_one) :-
+    coffee_session(S, [o(x1, 'Cup', [clean, empty]), t(x1, on_top_of, counter), t(x1, blocking, mug)]),
+    coffee_plan(P), id(mug, M), id(counter, Ct),
+    check_plan(S, P, Fs), classes(Fs, ['BlockedObjectFailure']),
+    recovered(S, P, Fs, _, Plan),
+    member(put_on(x1, R), Plan), !,
+    R \== Ct,
+    before(put_on(x1, R), pick_up(M), Plan).
+
+% The plan slices the tomato where the goal wants the bread's slice, with
+% AI2-THOR's product ids (Tomato|...|TomatoSliced_0): the repair works on the
+% bread and puts the bread's slice, under the goal's own id, on the plate (the
+% object's rename used to turn the slice into Bread|...|TomatoSliced_0 first,
+% an id nothing makes, and the repair was not found).
+test(a_plan_on_the_wrong_food_is_renamed_with_its_ai2thor_named_slices) :-
+    id(bread, Br), id(tomato, To), id(plate, Pl), id(knife, Kn), id(counter, Ct),
+    atom_concat(Br, '|BreadSliced_0', BS), atom_concat(To, '|TomatoSliced_0', TS),
+    prep(S, [], [st(Br, sliced), r(BS, on_top_of, Pl)], []),
+    P = [navigate_to_obj(Kn), pick_up(Kn), slice_obj(To), put_on(Kn, Ct), pick_up(TS),
+         navigate_to_obj(Pl), put_on(TS, Pl)],
+    check_plan(S, P, Fs), classes(Fs, ['WrongStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    memberchk(slice_obj(Br), Plan), memberchk(put_on(BS, Pl), Plan),
+    \+ mentions_obj(Plan, To).
+
+% A chain of blocks (an apple in front of the cup that is in front of the mug,
+% as AI2-THOR's crowded counters have): the cup cannot be taken away before the
+% apple is, so the template's own first step cannot run; the repair clears the
+% apple first, and both go to another counter than the mug's.
+test(a_blocker_that_is_itself_blocked_is_freed_first) :-
+    Changes = [o(x1, 'Cup', [clean, empty]), t(x1, on_top_of, counter), t(x1, blocking, mug),
+               o(x2, 'Apple', []), t(x2, on_top_of, counter), t(x2, blocking, x1)],
+    coffee_session(S, []), coffee_plan([Nav|Rest]), id(mug, M), id(counter, Ct),
+    kitchen_obs(Changes, Obs),
+    act(S, Nav, Obs, Rest, Fs),                     % walked up to the mug: both blocks seen
+    classes(Fs, ['BlockedObjectFailure']),
+    recovered(S, Rest, Fs, _, Plan),
+    before(pick_up(x2), pick_up(x1), Plan),
+    before(pick_up(x1), pick_up(M), Plan),
+    \+ member(put_on(x1, Ct), Plan), \+ member(put_on(x2, Ct), Plan).
+
 		 /*******************************
 		 *      PLANNING FAILURES       *
 		 *******************************/
+
+% Two steps in the wrong order (REFLECT's authored "wrong order"): the knife is
+% put down before the bread is sliced.  No single insertion, replacement or
+% deletion repairs it (a second pick-up of the knife leaves the hand full for
+% the slice); moving the put-down after the slicing does, and names the plan's
+% failure a wrong step.
+test(a_step_done_too_early_is_moved_after_the_step_that_needs_it) :-
+    id(bread, Br), id(plate, Pl), id(knife, Kn), id(counter, Ct),
+    atom_concat(Br, '_slice_1', BS),
+    prep(S, [], [r(BS, on_top_of, Pl)], []),
+    P = [navigate_to_obj(Kn), pick_up(Kn), navigate_to_obj(Br), put_on(Kn, Ct), slice_obj(Br),
+         pick_up(BS), navigate_to_obj(Pl), put_on(BS, Pl)],
+    check_plan(S, P, Fs), classes(Fs, ['WrongStepFailure']),
+    recovered(S, P, Fs, _, Plan),
+    before(slice_obj(Br), put_on(Kn, Ct), Plan),
+    before(put_on(Kn, Ct), pick_up(BS), Plan).
 
 test(a_missing_brewing_step_is_inserted) :-
     coffee_session(S, []), coffee_plan(P0), id(cm, Cm), id(mug, M),
