@@ -235,7 +235,7 @@ def test_clean_crack_and_fry_runs_through_the_service() -> None:
     from recover_client.bench import _fetch_taxonomy, open_client
     from recover_client.generated.runner import run_episode
 
-    eps = [e for e in generate(150, seed=6) if e.template == "crack_and_fry" and e.family == CLEAN]
+    eps = [e for e in generate(400, seed=6) if e.template == "crack_and_fry" and e.family == CLEAN]
     picked = {e.product_names: e for e in reversed(eps)}
     assert set(picked) == {"kitchen", "client"}
     with open_client() as client:
@@ -299,13 +299,13 @@ def test_nothing_depends_on_our_naming() -> None:
 
 
 def test_recovery_plans_do_not_depend_on_product_naming() -> None:
-    """G21-0002 (slice_food, a spoon already on the plate): the recovery plan with AI2-THOR ids
-    should be the one with our ids, renamed; it has an extra navigation to the slice."""
+    """G21-0023 (slice_food, an apple already on the plate): the recovery plan with AI2-THOR
+    ids is the one with our ids, renamed (it once had an extra navigation to the slice)."""
     from recover_client.bench import _fetch_taxonomy, open_client
     from recover_client.generated import _episode, with_thor_ids
     from recover_client.generated.runner import run_episode
 
-    e = _episode(21, 2)
+    e = _episode(21, 23)
     assert e.template == "slice_food" and e.family == "ForeignObject" and e.id_style == "simple"
     with open_client() as client:
         tax = _fetch_taxonomy(client)

@@ -25,7 +25,7 @@ from typing import Any
 
 from recover_client.generated.scene import KitchenBuilder, known
 from recover_client.kitchen import EmbeddedKitchen
-from recover_client.kitchen.classes import class_of
+from recover_client.kitchen.classes import can_place, class_of
 
 __all__ = ["DIETS", "PlanBuilder", "Spec", "TEMPLATES", "TemplateError", "Unsupported"]
 
@@ -528,6 +528,145 @@ def switch_device(rng: random.Random, *, device: str | None = None) -> Spec:
                 kb.scene, pb.plan, {"states": states, "triples": triples}, [dev], roles={"device": dev}))
 
 
+def make_coffee(rng: random.Random) -> Spec:
+    """Brew coffee in a mug at the coffee machine, then sometimes serve it at the table.
+
+    REFLECT's make-coffee plan: the mug (maybe from a cabinet) into the machine, switch it on
+    and off, take the mug. AI2-THOR's coffee machine takes a mug, not a cup.
+    """
+    kb = KitchenBuilder(rng)
+    mug = kb.add("Mug")
+    spares: list[str] = []
+    _spare(kb, "Mug", spares)
+    distractors(kb, {"Mug"})
+    pb = PlanBuilder(kb)
+    cm = kb.names["coffeemachine"][0]
+    pb.fetch(mug)
+    pb.goto(cm, force=True)
+    pb.do("put_in", mug, cm)
+    pb.do("toggle_on", cm)
+    if rng.random() < 0.7:  # it switches off by itself; most written plans still say so
+        pb.do("toggle_off", cm)
+    triples = [[mug, "inside", cm]]
+    if rng.random() < 0.5:
+        pb.do("pick_up", mug)
+        table = kb.names["table"][0]
+        pb.put(mug, table)
+        triples = [[mug, "on_top_of", table]]
+    return _with(kb, Spec("make_coffee", "Mug" + ("/served" if triples[0][1] == "on_top_of" else ""),
+                "Make a mug of coffee.", kb.scene, pb.plan,
+                {"states": {mug: ["filled_with_coffee", "clean"]}, "triples": triples},
+                [mug, cm], roles={"vessel": mug, "machine": cm},
+                oracle={"exclusive": {mug: []}}, spares=spares))
+
+
+def toast_bread(rng: random.Random) -> Spec:
+    """Slice the bread, toast a slice in the toaster and serve it on a plate (REFLECT's
+    make-toast: ``put_in BreadSliced Toaster``, on, off, then the plate)."""
+    ttype = rng.choice(("Knife", "ButterKnife"))
+    kb = KitchenBuilder(rng)
+    bread = kb.add("Bread")
+    tool = kb.add(ttype)
+    plate = kb.add("Plate")
+    spares: list[str] = []
+    _spare(kb, "Bread", spares, 0.4)
+    distractors(kb, {"Bread", ttype, "Plate"})
+    pb = PlanBuilder(kb)
+    pb.bring_out(bread)
+    pb.bring_out(plate)
+    pb.fetch(tool)
+    pb.goto(bread, force=True)
+    pb.do("slice_obj", bread)
+    pb.do("put_on", tool, pb.parent(bread) or kb.one("counter"))
+    piece = f"{bread}_slice_1"
+    pb.do("pick_up", piece)
+    toaster = kb.names["toaster"][0]
+    pb.goto(toaster, force=True)
+    pb.do("put_in", piece, toaster)
+    pb.do("toggle_on", toaster)
+    if rng.random() < 0.6:
+        pb.do("toggle_off", toaster)
+    pb.do("pick_up", piece)
+    pb.put(piece, plate)
+    return _with(kb, Spec("toast_bread", ttype, "Make a slice of toast and put it on the plate.", kb.scene,
+                pb.plan, {"states": {piece: ["cooked"], plate: ["clean"]},
+                          "triples": [[piece, "on_top_of", plate]]},
+                [bread, plate, toaster], roles={"food": bread, "tool": tool, "dish": plate, "heater": toaster},
+                oracle={"exclusive": {plate: [piece]}}, spares=spares))
+
+
+def wash_dish(rng: random.Random) -> Spec:
+    """Wash a dirty plate, mug, bowl, cup, pan or pot in the sink basin under the faucet and
+    put it on a counter or away in a cabinet (REFLECT's wash-the-dish: into the basin, the
+    faucet on and off, take it out)."""
+    dtype = rng.choice(("Plate", "Mug", "Bowl", "Cup", "Pan", "Pot"))
+    kb = KitchenBuilder(rng)
+    states = [s for s in kb.default_states(dtype) if s != "clean"] + ["dirty"]
+    dish = kb.add(dtype, states=states)
+    spares: list[str] = []
+    _spare(kb, dtype, spares, 0.4)  # a clean one in the cupboard serves if this one breaks
+    distractors(kb, {dtype})
+    pb = PlanBuilder(kb)
+    basin, faucet = kb.names["sink"][0], kb.names["faucet"][0]
+    pb.fetch(dish)
+    pb.goto(basin, force=True)
+    pb.put(dish, basin)
+    pb.do("toggle_on", faucet)
+    pb.do("toggle_off", faucet)
+    pb.do("pick_up", dish)
+    cabinets = [c for c in kb.names.get("cabinet", []) if can_place(dtype, kb.entry(c)["type"])]
+    if cabinets and rng.random() < 0.4:
+        home = rng.choice(cabinets)
+        pb.put(dish, home)
+        triples = [[dish, "inside", home]]
+        goal_states: dict[str, list[str]] = {dish: ["clean"], faucet: ["toggled_off"], home: ["closed"]}
+    else:
+        counter = kb.one("counter")
+        pb.put(dish, counter)
+        triples = [[dish, "on_top_of", counter]]
+        goal_states = {dish: ["clean"], faucet: ["toggled_off"]}
+    return _with(kb, Spec("wash_dish", dtype, f"Wash the {dtype.lower()} and put it away.", kb.scene, pb.plan,
+                {"states": goal_states, "triples": triples}, [dish, faucet],
+                roles={"dish": dish, "faucet": faucet, "basin": basin}, spares=spares))
+
+
+def make_salad(rng: random.Random) -> Spec:
+    """Slice a lettuce and a tomato (or an apple) and put a slice of each into a bowl
+    (REFLECT's make-salad)."""
+    second = rng.choice(("Tomato", "Apple", "Potato"))
+    ttype = rng.choice(("Knife", "ButterKnife"))
+    kb = KitchenBuilder(rng)
+    lettuce = kb.add("Lettuce")
+    other = kb.add(second)
+    tool = kb.add(ttype)
+    bowl = kb.add("Bowl")
+    spares: list[str] = []
+    _spare(kb, "Lettuce", spares, 0.3)
+    distractors(kb, {"Lettuce", second, ttype, "Bowl"})
+    pb = PlanBuilder(kb)
+    for food in (lettuce, other):
+        pb.bring_out(food)
+    pb.bring_out(bowl)
+    pb.fetch(tool)
+    for food in (lettuce, other):
+        pb.goto(food, force=True)
+        pb.do("slice_obj", food)
+    pb.do("put_on", tool, pb.parent(other) or kb.one("counter"))
+    pieces = [f"{lettuce}_slice_1", f"{other}_slice_1"]
+    for piece in pieces:
+        if pb.w.reachable(piece):
+            pb.do("pick_up", piece)
+        else:
+            pb.fetch(piece)
+        pb.put(piece, bowl)
+    return _with(kb, Spec("make_salad", f"Lettuce+{second}/{ttype}",
+                f"Make a salad of lettuce and {second.lower()} in the bowl.", kb.scene, pb.plan,
+                {"states": {lettuce: ["sliced"], other: ["sliced"], bowl: ["clean"]},
+                 "triples": [[p, "inside", bowl] for p in pieces]},
+                [lettuce, other, bowl], roles={"food": lettuce, "tool": tool, "dish": bowl},
+                oracle={"exclusive": {bowl: pieces}}, spares=spares))
+
+
 #: name -> builder(rng) -> Spec
 TEMPLATES: dict[str, Callable[..., Spec]] = {
     "fill_and_heat": fill_and_heat,
@@ -538,4 +677,8 @@ TEMPLATES: dict[str, Callable[..., Spec]] = {
     "store_closed": store_closed,
     "switch_device": switch_device,
     "water_plant": water_plant,
+    "make_coffee": make_coffee,
+    "toast_bread": toast_bread,
+    "wash_dish": wash_dish,
+    "make_salad": make_salad,
 }
