@@ -23,7 +23,6 @@ from recover.api.app import create_app
 from recover.settings import Settings
 from recover_client import Controller, RecoverClient
 from recover_client.kitchen import EmbeddedKitchen
-from recover_client.kitchen.success import evaluate_success
 from recover_client.reflect_import import convert
 
 ENTRIES: dict[str, dict[str, Any]] = {
