@@ -65,7 +65,8 @@ recover(S0, Plan, Ctx, Failures0, Recovery) :-
     b_setval(recovery_firm_blocking, Blocked),
     order_failures(Failures, Ordered),
     % the planner's budget for the whole recovery (all rounds, all strategies)
-    statistics(cputime, C0), PD is C0 + 0.2, b_setval(recovery_planner_deadline, PD),
+    planner_budget(total, Total),
+    statistics(cputime, C0), PD is C0 + Total, b_setval(recovery_planner_deadline, PD),
     % a plan is minimised against the scene, unless the scene is in doubt
     (   member(failure(C, _), Failures), subclass_of(C, 'PerceptionFailure') -> Min = false ; Min = true ),
     (   member(Round, [templates, repair, planner]),
@@ -188,6 +189,16 @@ strategy_goals('DisposeOfBrokenObject', B, [r(O, inside, G)]) :-
     get_dict(obj, B, O), O \== none, get_dict(garbage, B, G), G \== none, !.
 strategy_goals(_, _, []).
 
+%! planner_budget(?Which, ?Seconds) is nondet.
+%  CPU seconds the goal-directed planner may use: per search, and for all the
+%  searches of one recovery.  Sized for AI2-THOR scenes, not for our small
+%  kitchens: a recovery that must fetch a spare out of a closed cabinet in a
+%  scene of ~100 objects needs ~120 expansions (~0.18 s here, most of it the
+%  garbage collection of the copied scenes), which the earlier 0.1 / 0.2 s cut
+%  off.  The bound is what an unrecoverable failure costs in latency.
+planner_budget(search, 0.25).
+planner_budget(total, 0.5).
+
 %! planner_fallback(+S, +Plan0, +Ctx, +Extra, +Bind, -Plan) is semidet.
 %  The planner's completion of Plan0: the steps of Plan0 that still run are
 %  kept and the planner plans from the scene they reach to the goals (and
@@ -199,10 +210,11 @@ planner_fallback(S, Plan0, Ctx, Extra, Bind, Plan) :-
     findall(O, ( member(A, Plan0), action_objects(A, Os), member(O, Os) ), H0),
     (   is_dict(Bind) -> findall(V, ( get_dict(K, Bind, V), memberchk(K, [obj, replacement, receptacle, occupant, blocker, container]), atom(V), V \== none ), H1) ; H1 = [] ),
     append(H0, H1, H2), sort(H2, Hints),
-    % at most 0.1 s of CPU per search, 0.2 s for all the searches of one recovery
+    % a bounded CPU time per search and for all the searches of one recovery
+    planner_budget(search, PerSearch), planner_budget(total, Total),
     statistics(cputime, Now),
-    ( nb_current(recovery_planner_deadline, PD) -> true ; PD is Now + 0.2 ),
-    Rem is PD - Now, Rem > 0.005, TL is min(0.1, Rem),
+    ( nb_current(recovery_planner_deadline, PD) -> true ; PD is Now + Total ),
+    Rem is PD - Now, Rem > 0.005, TL is min(PerSearch, Rem),
     Opts = [hints(Hints), extra_goals(Extra), max_nodes(1500), time_limit(TL)],
     add_navigation(S, Plan0, Ctx, Plan0N),
     prefix_scenes(Plan0N, S, Ctx, Scenes),
