@@ -119,6 +119,29 @@ class PlanBuilder:
         if opened and close:
             self.do("close_obj", rid)
 
+    def fill_at_sink(self, oid: str) -> tuple[str, str]:
+        """Fetch ``oid``, put it into the sink basin, run the faucet (on, off) and take it
+        again: it comes out filled with water (if fillable) and clean. Returns (basin, faucet)."""
+        basin, faucet = self.kb.names["sink"][0], self.kb.names["faucet"][0]
+        self.fetch(oid)
+        self.goto(basin, force=True)
+        self.put(oid, basin)
+        self.do("toggle_on", faucet)
+        self.do("toggle_off", faucet)
+        self.do("pick_up", oid)
+        return basin, faucet
+
+    def slice_and_take(self, food: str, tool: str) -> str:
+        """Fetch the knife ``tool``, slice ``food`` where it lies, put the knife down there and
+        pick up the first slice (REFLECT's order: the gripper holds one thing). Returns it."""
+        self.fetch(tool)
+        self.goto(food, force=True)
+        self.do("slice_obj", food)
+        self.do("put_on", tool, self.parent(food) or self.kb.one("counter"))
+        piece = f"{food}_slice_1"
+        self.do("pick_up", piece)
+        return piece
+
     def bring_out(self, oid: str) -> None:
         """If ``oid`` is shut away, take it out onto the counter of its cabinet (or any)."""
         box = self.w.enclosed_by(oid)
@@ -270,13 +293,7 @@ def slice_food(rng: random.Random) -> Spec:
     pb = PlanBuilder(kb)
     pb.bring_out(food)
     pb.bring_out(plate)
-    pb.fetch(tool)
-    pb.goto(food, force=True)
-    pb.do("slice_obj", food)
-    where = pb.parent(food) or kb.one("counter")
-    pb.do("put_on", tool, where)
-    piece = f"{food}_slice_1"
-    pb.do("pick_up", piece)
+    piece = pb.slice_and_take(food, tool)
     pb.put(piece, plate)
     return _with(kb, Spec("slice_food", f"{ftype}/{ttype}", f"Slice the {ftype.lower()} and put a slice on the plate.",
                 kb.scene, pb.plan, {"states": {food: ["sliced"], plate: ["clean"]},
@@ -359,13 +376,7 @@ def water_plant(rng: random.Random) -> Spec:
     _spare(kb, vtype, spares, 0.4)
     distractors(kb, {vtype})
     pb = PlanBuilder(kb)
-    basin, faucet = kb.names["sink"][0], kb.names["faucet"][0]
-    pb.fetch(v)
-    pb.goto(basin, force=True)
-    pb.put(v, basin)
-    pb.do("toggle_on", faucet)
-    pb.do("toggle_off", faucet)
-    pb.do("pick_up", v)
+    basin, faucet = pb.fill_at_sink(v)
     pb.goto(plant, force=True)
     pb.do("pour", v, plant)
     home = pb.parent(plant)
@@ -574,12 +585,7 @@ def toast_bread(rng: random.Random) -> Spec:
     pb = PlanBuilder(kb)
     pb.bring_out(bread)
     pb.bring_out(plate)
-    pb.fetch(tool)
-    pb.goto(bread, force=True)
-    pb.do("slice_obj", bread)
-    pb.do("put_on", tool, pb.parent(bread) or kb.one("counter"))
-    piece = f"{bread}_slice_1"
-    pb.do("pick_up", piece)
+    piece = pb.slice_and_take(bread, tool)
     toaster = kb.names["toaster"][0]
     pb.goto(toaster, force=True)
     pb.do("put_in", piece, toaster)
@@ -607,13 +613,7 @@ def wash_dish(rng: random.Random) -> Spec:
     _spare(kb, dtype, spares, 0.4)  # a clean one in the cupboard serves if this one breaks
     distractors(kb, {dtype})
     pb = PlanBuilder(kb)
-    basin, faucet = kb.names["sink"][0], kb.names["faucet"][0]
-    pb.fetch(dish)
-    pb.goto(basin, force=True)
-    pb.put(dish, basin)
-    pb.do("toggle_on", faucet)
-    pb.do("toggle_off", faucet)
-    pb.do("pick_up", dish)
+    basin, faucet = pb.fill_at_sink(dish)
     cabinets = [c for c in kb.names.get("cabinet", []) if can_place(dtype, kb.entry(c)["type"])]
     if cabinets and rng.random() < 0.4:
         home = rng.choice(cabinets)
