@@ -219,8 +219,17 @@ goal_true_for(r(_, P, B), X, Ids, S) :-
 %  planner's goal test rejected every recovery of REFLECT's heat-potato family
 %  (the plate goes into the microwave, not the potato); read as loosely as
 %  detection reads it, a recovery would leave the mug in the machine.
-goal_rel(S, X, inside, Y) :- !, inside_chain(S, X, Y, 0).
+%  Either relation also holds for the one placement a put can make on Y:
+%  `put_in` and `put_on` are one action (AI2-THOR's PutObject) and the relation
+%  comes from the receptacle, so a goal "the cracked egg inside the pan" is met
+%  by the egg on the pan (a surface), as detection reads it; otherwise no plan
+%  could meet it, and a plan that only lacked the burner's switch-off was found
+%  unrecoverable.
+goal_rel(S, X, inside, Y) :- !, ( inside_chain(S, X, Y, 0) -> true ; put_relation(S, X, Y) ).
+goal_rel(S, X, on_top_of, Y) :- !, ( rel(S, X, on_top_of, Y) -> true ; put_relation(S, X, Y) ).
 goal_rel(S, X, P, Y) :- rel(S, X, P, Y).
+
+put_relation(S, X, Y) :- obj_class(S, Y, C), placement_relation(C, P), rel(S, X, P, Y).
 
 inside_chain(S, X, Y, _) :- rel(S, X, inside, Y), !.
 inside_chain(S, X, Y, D) :-

@@ -355,4 +355,18 @@ test(a_goal_on_a_surface_is_not_met_through_the_appliance_on_it) :-
     minimize_plan(S, Plan1, ctx([], Goals), Min),
     last(Min, put_on(M, Ct2)).
 
+% A goal "inside the pan" is met by what lies on the pan: a put makes the one
+% relation the receptacle gives (the pan is a surface), so the plan that cooks
+% the egg in the pan and switches the burner off meets it, and a plan lacking
+% only the switch-off is repaired by adding it (it was found unrecoverable).
+test(a_goal_inside_a_surface_is_met_by_the_one_placement_a_put_makes) :-
+    scene([o(egg, 'Egg', []), o(pan, 'Pan', [clean])],
+          [t(egg, on_top_of, pan), t(pan, on_top_of, burner)], S),
+    maplist(kid, [egg, pan, burner], [Eg, Pa, Bu]),
+    Goals = [r(Eg, inside, Pa), st(Bu, toggled_off)],
+    plan_valid(S, [], ctx([], Goals), []),
+    Goals2 = [r(Eg, inside, Pa), st(Eg, cooked), st(Bu, toggled_off)],
+    \+ plan_valid(S, [navigate_to_obj(Bu), toggle_on(Bu)], ctx([], Goals2), []),
+    plan_valid(S, [navigate_to_obj(Bu), toggle_on(Bu), toggle_off(Bu)], ctx([], Goals2), []).
+
 :- end_tests(planner).
