@@ -48,6 +48,8 @@ _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 def has_control_chars(value: str) -> bool:
     """Whether ``value`` contains a C0 control character or DEL."""
     return _CONTROL.search(value) is not None
+
+
 _STRING_UNSAFE = set(",()")
 
 

@@ -206,7 +206,6 @@ class _Engine:
             self._Query: Any
             self._Functor, self._Query = Functor, Query
             Prolog._init_prolog_thread()
-            self._module = PL_new_module(PL_new_atom(b"recover"))
             self._user = PL_new_module(PL_new_atom(b"user"))
             if ontology_dir is not None:
                 self._call_pyswip("asserta", 1, self._Functor("file_search_path", 2)(
@@ -331,11 +330,11 @@ FAIR_HALF_LIFE_S = 10.0
 FAIR_USAGE_WEIGHT = 0.25
 #: Aging: a waiting job's rank falls by this many seconds per second it has waited, so
 #: a job passed over for slightly cheaper ones (a session's fourth step behind fresh
-#: sessions' first ones) is overtaken for a bounded time only — 1 ms of rank per 50 ms
+#: sessions' first ones) is overtaken for a bounded time only — 1 ms of rank per 20 ms
 #: of waiting. Without it, 100 busy sessions on one worker had a p99 step latency of 1-2 s
 #: where first-come-first-served had 240 ms (docs/PERFORMANCE.md). Small enough that an
-#: expensive job (0.5 s) would have to wait 25 s, past any latest start, to go before a
-#: cheap step: a flood still delays another session by about the job running.
+#: expensive job (0.5 s) would have to wait 10 s, about the default latest start, to go
+#: before a cheap step: a flood still delays another session by about the job running.
 FAIR_AGING = 0.05
 
 
