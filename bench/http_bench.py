@@ -465,18 +465,18 @@ def process_tree_cpu_s(pids: Sequence[int]) -> float:
         if pid in seen:
             continue
         seen.add(pid)
-        try:
+        try:  # the process's own line counts every thread, also those that have exited
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rpartition(")")[2].split()
+            total += int(fields[11]) + int(fields[12])
             tasks = os.listdir(f"/proc/{pid}/task")
-        except OSError:
+        except (OSError, ValueError, IndexError):
             continue
-        for tid in tasks:
+        for tid in tasks:  # children are listed per thread (the one that started them)
             try:
-                with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                    fields = f.read().rpartition(")")[2].split()
-                total += int(fields[11]) + int(fields[12])
                 with open(f"/proc/{pid}/task/{tid}/children") as f:
                     todo.extend(int(c) for c in f.read().split())
-            except (OSError, ValueError, IndexError):
+            except (OSError, ValueError):
                 continue
     return total / tick
 
